@@ -108,6 +108,32 @@ pub struct Snapshot {
     pub derivative: State,
 }
 
+/// The inputs at one instant and the factors of the equations that change only with
+/// them. When the inputs are held over a step it is computed once for all the stages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    pub speed: f64,
+    pub load: f64,
+    /// M_d = −damping_coefficient·ψ̇ (the regularised 1/V factor).
+    pub damping_coefficient: f64,
+    pub speed_over_sigma: f64,
+    pub inverse_inertia: f64,
+}
+
+impl Drive {
+    pub fn at(p: &Parameters, inputs: &Inputs, t: f64) -> Self {
+        let speed = inputs.speed_at(t);
+        let load = inputs.load_at(t);
+        Drive {
+            speed,
+            load,
+            damping_coefficient: p.tyre_damping_coefficient(speed, load),
+            speed_over_sigma: speed / p.sigma,
+            inverse_inertia: 1.0 / p.iz,
+        }
+    }
+}
+
 /// Evaluates the equations of motion.
 pub fn evaluate(
     p: &Parameters,
@@ -117,14 +143,25 @@ pub fn evaluate(
     t: f64,
     x: &State,
 ) -> Snapshot {
-    let v = inputs.speed_at(t);
-    let fz = inputs.load_at(t);
-    let loads = tyre.loads(p, &contact(x, fz), regime);
+    evaluate_driven(p, tyre, regime, &Drive::at(p, inputs, t), x)
+}
+
+/// [`evaluate`] with the inputs' part already worked out.
+#[inline]
+pub fn evaluate_driven(
+    p: &Parameters,
+    tyre: &dyn TyreModel,
+    regime: Regime,
+    drive: &Drive,
+    x: &State,
+) -> Snapshot {
+    let v = drive.speed;
+    let loads = tyre.loads(p, &contact(x, drive.load), regime);
     let swivel_moment = loads.swivel_moment(p.e);
-    let damping_moment = -p.tyre_damping_coefficient(v, fz) * x[PSI_DOT];
-    let psi_ddot =
-        (-p.stiffness(x[PSI]) - p.c * x[PSI_DOT] + swivel_moment + damping_moment) / p.iz;
-    let y_dot = v * x[PSI] + (p.e - p.a) * x[PSI_DOT] - v / p.sigma * x[Y1];
+    let damping_moment = -drive.damping_coefficient * x[PSI_DOT];
+    let psi_ddot = (-p.stiffness(x[PSI]) - p.c * x[PSI_DOT] + swivel_moment + damping_moment)
+        * drive.inverse_inertia;
+    let y_dot = v * x[PSI] + (p.e - p.a) * x[PSI_DOT] - drive.speed_over_sigma * x[Y1];
     Snapshot {
         loads,
         swivel_moment,

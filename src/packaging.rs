@@ -178,8 +178,9 @@ M_z = cMalpha Fz (alphaM/&pi;) sin(&pi; alpha/alphaM) for |alpha| &le; alphaM, e
 where the rear contact point follows the front one with a delay of 2a of rolled <i>distance</i> (not time), so the
 model stays defined when V varies or reaches 0. <code>vonSchlippeKinematics</code> = 1 uses the contact-point signs
 as published, 2 the kinematically consistent ones (points behind the swivel move as &minus;d&psi;).</p>
-<p>The integrator is an adaptive Dormand&ndash;Prince 5(4) with relative tolerance <code>tolerance</code>; every
-communication point is hit exactly, so results do not depend on the communication step beyond that tolerance.</p>
+<p>The integrator is an adaptive Dormand&ndash;Prince 8(5,3) with relative tolerance <code>tolerance</code>; every
+communication point and every kink of the Somieski load laws is hit exactly, so results do not depend on the
+communication step beyond that tolerance.</p>
 
 <h2>Variables</h2>
 <table><tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>valid range</th><th>description</th></tr>

@@ -1,8 +1,8 @@
 //! A running simulation of the gear: state, inputs, adaptive integration and the tyre's
 //! memory, advanced to any time the caller asks for.
 //!
-//! Steps are adaptive (Dormand–Prince 5(4), error per step below the tolerance) and
-//! are cut so that each one
+//! Steps are adaptive (Dormand–Prince 8(5,3) by default, or 5(4); error per step below
+//! the tolerance) and are cut so that each one
 //! - ends exactly on the requested time (a communication point),
 //! - never reads the von Schlippe memory ahead of what is stored (h·V ≤ 2a),
 //! - ends exactly on the distances where the delayed solution has kinks,
@@ -10,7 +10,7 @@
 //!   with the branch of the law held fixed during the step, so the order is kept.
 
 use crate::codec::{DecodeError, Reader, Writer};
-use crate::integrator::{dense_bounds, dopri_step, DenseOutput, State, StepResult, N};
+use crate::integrator::{self, dense_bounds, DenseOutput, Method, State, StepResult, N};
 use crate::model::{self, Inputs, Snapshot, DISTANCE, PSI, PSI_DOT, Y1};
 use crate::params::{Parameters, TyreKind, PARAMETERS};
 use crate::tyre::{new_tyre, Regime, TyreModel};
@@ -103,6 +103,8 @@ pub struct SolverOptions {
     pub locate_kinks: bool,
     /// End steps on the distances where the delayed solution has kinks.
     pub step_on_breakpoints: bool,
+    /// The Runge–Kutta pair.
+    pub method: Method,
 }
 
 impl Default for SolverOptions {
@@ -111,6 +113,7 @@ impl Default for SolverOptions {
             fixed_step: None,
             locate_kinks: true,
             step_on_breakpoints: true,
+            method: Method::default(),
         }
     }
 }
@@ -224,6 +227,7 @@ impl Simulation {
         }
         if params != self.params {
             self.params = params;
+            self.tyre.configure(&self.params);
             self.k1 = None;
             let s = self.x[DISTANCE];
             self.tyre.note_discontinuity(&self.params, s);
@@ -346,8 +350,12 @@ impl Simulation {
         let inputs = &self.inputs;
         let stats = &mut self.stats;
         let locate_kinks = self.options.locate_kinks;
+        // Held inputs (no ramp) give the same drive at every stage: work it out once.
+        let held = (inputs.speed_rate == 0.0 && inputs.load_rate == 0.0)
+            .then(|| model::Drive::at(p, inputs, inputs.t_ref));
         move |t, x| {
             stats.rhs_evaluations += 1;
+            let drive = held.unwrap_or_else(|| model::Drive::at(p, inputs, t));
             // Without kink location each evaluation takes the branch its own state lies
             // on, as a plain integrator would.
             let regime = if locate_kinks {
@@ -355,7 +363,7 @@ impl Simulation {
             } else {
                 model::regime_at(p, tyre, inputs, t, x)
             };
-            model::evaluate(p, tyre, regime, inputs, t, x).derivative
+            model::evaluate_driven(p, tyre, regime, &drive, x).derivative
         }
     }
 
@@ -367,12 +375,22 @@ impl Simulation {
             .map(|i| self.x[i].abs().max(r.x_new[i].abs()) / ERROR_SCALE[i])
             .fold(0.0, f64::max);
         let tol = self.params.tolerance * (1.0 + magnitude);
-        let mut sum = 0.0;
-        for i in 0..3 {
-            let e = r.error[i] / (tol * ERROR_SCALE[i]);
-            sum += e * e;
+        let weights = ERROR_SCALE.map(|scale| 1.0 / (tol * scale));
+        r.error_norm(&weights)
+    }
+
+    /// Whether a kink of the load laws may lie on the step, judged without the dense
+    /// output from the cubic Hermite interpolant of y₁ widened by a margin far larger
+    /// than its error (the interpolant's error is O(h⁴), its spread over a step O(h)
+    /// or, at a turning point, O(h²)).
+    fn kink_possible(&self, r: &StepResult) -> bool {
+        if self.tyre.switching_count() == 0 || !self.options.locate_kinks {
+            return false;
         }
-        (sum / 3.0).sqrt()
+        let (low, high) = r.hermite_bounds(Y1);
+        let margin = 0.25 * (high - low) + 1e-12 * low.abs().max(high.abs());
+        self.tyre
+            .may_switch_within(&self.params, low - margin, high + margin)
     }
 
     /// Earliest θ ∈ (0, 1] on the step where a switching function leaves the regime.
@@ -415,16 +433,36 @@ impl Simulation {
                 if !outside(i, v) {
                     continue;
                 }
+                // Illinois (regula falsi that halves a stale end's value): the switching
+                // function is smooth on the step, so this converges in a few evaluations
+                // where bisection takes fifty.
                 let (mut a, mut b) = (lo, theta);
+                let (mut ga, mut gb) = (g(a, i), v);
+                let mut last_moved = 0i8;
                 for _ in 0..60 {
-                    let mid = 0.5 * (a + b);
-                    if mid <= a || mid >= b {
+                    if b - a <= 1e-13 {
                         break;
                     }
-                    if outside(i, g(mid, i)) {
-                        b = mid;
+                    let mut m = b - gb * (b - a) / (gb - ga);
+                    if !(m > a && m < b) {
+                        m = 0.5 * (a + b);
+                        if m <= a || m >= b {
+                            break;
+                        }
+                    }
+                    let gm = g(m, i);
+                    if outside(i, gm) {
+                        (b, gb) = (m, gm);
+                        if last_moved == -1 {
+                            ga *= 0.5;
+                        }
+                        last_moved = -1;
                     } else {
-                        a = mid;
+                        (a, ga) = (m, gm);
+                        if last_moved == 1 {
+                            gb *= 0.5;
+                        }
+                        last_moved = 1;
                     }
                 }
                 if best.is_none_or(|(c, _)| b < c) {
@@ -517,9 +555,10 @@ impl Simulation {
                 }
             };
             self.k1 = Some(k1);
+            let method = self.options.method;
             let result = {
                 let mut f = self.rhs();
-                dopri_step(&mut f, t0, &x0, &k1, h)
+                integrator::step(method, &mut f, t0, &x0, &k1, h)
             };
             let err = self.error_norm(&result);
             let finite = err.is_finite() && result.x_new.iter().all(|v| v.is_finite());
@@ -531,10 +570,11 @@ impl Simulation {
             if !finite || err > 1.0 {
                 landing_on_kink = None;
                 self.stats.rejected_steps += 1;
+                let (smallest, _) = method.step_factor_limits();
                 let factor = if finite {
-                    (0.9 * err.powf(-0.2)).max(0.2)
+                    (0.9 * err.powf(-method.error_exponent())).max(smallest)
                 } else {
-                    0.2
+                    smallest
                 };
                 self.h_next = h * factor;
                 if !finite && self.h_next < h_min {
@@ -543,10 +583,22 @@ impl Simulation {
                 continue;
             }
 
+            // A step redone to end on a located kink needs no new search: the search
+            // on the longer step found the earliest switch of all functions.
             let mut flip = landing_on_kink.take();
-            if let Some((theta, index)) = self.first_switch(&result.dense) {
-                let same_kink = flip == Some(index) && theta > 0.999;
-                if theta < 1.0 - 1e-9 && !same_kink {
+            let search = flip.is_none() && self.kink_possible(&result);
+            let dense = if search || self.tyre.records_steps() {
+                let mut f = self.rhs();
+                Some(result.dense_output(&mut f))
+            } else {
+                None
+            };
+            let switch = match (&dense, search) {
+                (Some(d), true) => self.first_switch(d).map(|found| (found, d)),
+                _ => None,
+            };
+            if let Some(((theta, index), d)) = switch {
+                if theta < 1.0 - 1e-9 {
                     let h_cross = theta * h;
                     if h_cross <= 1e-12 * self.t.abs().max(1.0) || stalled_switches > 8 {
                         // The state sits on the kink: change branch without stepping.
@@ -558,7 +610,23 @@ impl Simulation {
                         }
                         continue;
                     }
-                    // Redo the step so that it ends on the kink, then change branch.
+                    if !self.tyre.records_steps() {
+                        // End the step on the kink with the state of the continuous
+                        // extension there. Its error, one order below the step's, is made
+                        // once per kink, not once per step, so the global order stands;
+                        // redoing the step would cost a whole step per kink.
+                        self.stats.accepted_steps += 1;
+                        self.stats.kinks_located += 1;
+                        self.t = t0 + h_cross;
+                        self.x = d.state(theta);
+                        self.regime ^= 1 << index;
+                        self.k1 = None;
+                        stalled_switches = 0;
+                        self.h_next = self.h_next.max(h_cross);
+                        continue;
+                    }
+                    // A memory holds whole steps: redo the step so that it ends on the
+                    // kink, then change branch.
                     self.stats.rejected_steps += 1;
                     forced = Some(h_cross);
                     landing_on_kink = Some(index);
@@ -571,15 +639,19 @@ impl Simulation {
             self.stats.accepted_steps += 1;
             self.t = if lands_on_end { t_end } else { t0 + h };
             self.x = result.x_new;
-            self.tyre.accept_step(&self.params, &result.dense);
-            self.k1 = Some(result.k7);
+            if let Some(d) = &dense {
+                self.tyre.accept_step(&self.params, d);
+            }
+            self.k1 = Some(result.k_new);
             stalled_switches = 0;
             if let Some(index) = flip {
                 self.regime ^= 1 << index;
                 self.k1 = None;
                 self.stats.kinks_located += 1;
             }
-            let factor = (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
+            let (smallest, largest) = method.step_factor_limits();
+            let factor =
+                (0.9 * err.max(1e-10).powf(-method.error_exponent())).clamp(smallest, largest);
             let proposal = h * factor;
             self.h_next = if clipped && factor >= 1.0 {
                 self.h_next.max(proposal)
@@ -621,6 +693,7 @@ impl Simulation {
         w.f64(self.options.fixed_step.unwrap_or(0.0));
         w.bool(self.options.locate_kinks);
         w.bool(self.options.step_on_breakpoints);
+        w.u32(self.options.method.code());
         self.tyre.write_memory(w);
     }
 
@@ -664,6 +737,9 @@ impl Simulation {
         let fixed = r.f64("fixed step")?;
         let locate_kinks = r.bool("kink flag")?;
         let step_on_breakpoints = r.bool("breakpoint flag")?;
+        let method_code = r.u32("integration method")?;
+        let method = Method::from_code(method_code)
+            .ok_or_else(|| DecodeError(format!("unknown integration method {method_code}")))?;
         if has_fixed && !(fixed.is_finite() && fixed > 0.0) {
             return Err(DecodeError("invalid fixed step in state".into()));
         }
@@ -671,6 +747,7 @@ impl Simulation {
             fixed_step: has_fixed.then_some(fixed),
             locate_kinks,
             step_on_breakpoints,
+            method,
         };
         let mut tyre = new_tyre(&params);
         tyre.read_memory(r)?;

@@ -230,7 +230,7 @@ fn a_tiny_alpha_m_gives_finite_loads_through_the_kink() {
         fz: 9000.0,
     };
     let inside = 0b1010; // above -alphaF and above -alphaM, below +alphaF and +alphaM
-    let loads = Somieski.loads(&p, &x, inside);
+    let loads = Somieski::new(&p).loads(&p, &x, inside);
     assert_eq!(loads.mz, 0.0, "{loads:?}");
 
     let u = Unit::new("alphaM-min");

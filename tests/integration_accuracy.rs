@@ -2,6 +2,7 @@
 //! without kink location), the von Schlippe memory against the exact time delay,
 //! the default tolerance against a tight run, and behaviour down to standstill.
 
+use nose_gear_shimmy::integrator::Method;
 use nose_gear_shimmy::model::Inputs;
 use nose_gear_shimmy::params::{Kinematics, Parameters, TyreKind};
 use nose_gear_shimmy::simulation::SolverOptions;
@@ -29,11 +30,12 @@ fn reference(p: &Parameters, speed: f64, t_end: f64) -> [f64; 4] {
     final_state(&tight, speed, t_end, SolverOptions::default())
 }
 
-fn fixed(h: f64, locate_kinks: bool) -> SolverOptions {
+fn fixed(h: f64, locate_kinks: bool, method: Method) -> SolverOptions {
     SolverOptions {
         fixed_step: Some(h),
         locate_kinks,
         step_on_breakpoints: true,
+        method,
     }
 }
 
@@ -46,41 +48,71 @@ fn error(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 }
 
 /// Observed order p from errors at h and h/2: e(h)/e(h/2) = 2^p.
-fn observed_order(p: &Parameters, speed: f64, t_end: f64, h: f64, locate_kinks: bool) -> f64 {
+fn observed_order(
+    p: &Parameters,
+    speed: f64,
+    t_end: f64,
+    h: f64,
+    locate_kinks: bool,
+    method: Method,
+) -> f64 {
     let r = reference(p, speed, t_end);
-    let e1 = error(&final_state(p, speed, t_end, fixed(h, locate_kinks)), &r);
-    let e2 = error(
-        &final_state(p, speed, t_end, fixed(h / 2.0, locate_kinks)),
+    let e1 = error(
+        &final_state(p, speed, t_end, fixed(h, locate_kinks, method)),
         &r,
     );
+    let e2 = error(
+        &final_state(p, speed, t_end, fixed(h / 2.0, locate_kinks, method)),
+        &r,
+    );
+    eprintln!("{method:?} at h = {h}: errors {e1:.3e} and {e2:.3e}");
     (e1 / e2).log2()
 }
 
+// Fixed-step orders are measured at step sizes where each method's error is in its
+// asymptotic range and far above the reference's (tolerance 1e-13).
+const FIVE: Method = Method::DormandPrince5;
+const EIGHT: Method = Method::DormandPrince853;
+
 #[test]
-fn smooth_somieski_run_converges_at_fifth_order() {
+fn smooth_somieski_run_converges_at_the_order_of_each_method() {
     // 15 m/s from 1°: the slip angle stays inside the linear region, no kinks.
-    let order = observed_order(&params(TyreKind::Somieski), 15.0, 0.5, 2e-3, true);
-    assert!(order > 4.6, "observed order {order}");
+    let p = params(TyreKind::Somieski);
+    for (method, h, least) in [(FIVE, 2e-3, 4.6), (EIGHT, 4e-3, 7.3)] {
+        let order = observed_order(&p, 15.0, 0.5, h, true, method);
+        assert!(order > least, "{method:?}: observed order {order}");
+    }
 }
 
 #[test]
 fn kinks_of_the_somieski_loads_keep_the_order_only_when_located() {
     // 30 m/s: the cycle crosses |α| = α_F and α_M many times per second.
     let p = params(TyreKind::Somieski);
-    let located = observed_order(&p, 30.0, 1.0, 5e-4, true);
-    let ignored = observed_order(&p, 30.0, 1.0, 5e-4, false);
-    assert!(located > 4.3, "with kink location: order {located}");
-    assert!(
-        ignored < 3.8,
-        "without kink location the order should drop, got {ignored}"
-    );
-    let r = reference(&p, 30.0, 1.0);
-    let e_located = error(&final_state(&p, 30.0, 1.0, fixed(2.5e-4, true)), &r);
-    let e_ignored = error(&final_state(&p, 30.0, 1.0, fixed(2.5e-4, false)), &r);
-    assert!(
-        e_located * 5.0 < e_ignored,
-        "located {e_located} vs ignored {e_ignored}"
-    );
+    for (method, h, least) in [(FIVE, 5e-4, 4.3), (EIGHT, 2e-3, 6.8)] {
+        let located = observed_order(&p, 30.0, 1.0, h, true, method);
+        let ignored = observed_order(&p, 30.0, 1.0, h, false, method);
+        assert!(
+            located > least,
+            "{method:?} with kink location: order {located}"
+        );
+        assert!(
+            ignored < 3.8,
+            "{method:?} without kink location the order should drop, got {ignored}"
+        );
+        let r = reference(&p, 30.0, 1.0);
+        let e_located = error(
+            &final_state(&p, 30.0, 1.0, fixed(h / 2.0, true, method)),
+            &r,
+        );
+        let e_ignored = error(
+            &final_state(&p, 30.0, 1.0, fixed(h / 2.0, false, method)),
+            &r,
+        );
+        assert!(
+            e_located * 5.0 < e_ignored,
+            "{method:?}: located {e_located} vs ignored {e_ignored}"
+        );
+    }
 }
 
 #[test]
@@ -91,8 +123,13 @@ fn von_schlippe_with_distance_memory_converges_at_high_order() {
             ..params(TyreKind::VonSchlippe)
         };
         for speed in [15.0, 30.0] {
-            let order = observed_order(&p, speed, 0.3, 1e-3, true);
-            assert!(order > 4.0, "{kin:?} at {speed} m/s: order {order}");
+            for (method, h, least) in [(FIVE, 1e-3, 4.0), (EIGHT, 6e-3, 6.5)] {
+                let order = observed_order(&p, speed, 0.3, h, true, method);
+                assert!(
+                    order > least,
+                    "{method:?}, {kin:?} at {speed} m/s: order {order}"
+                );
+            }
         }
     }
 }
@@ -103,23 +140,30 @@ fn delay_kinks_keep_the_order_only_when_stepped_onto() {
     let p = params(TyreKind::VonSchlippe);
     let (speed, t_end) = (21.0, 0.05);
     let r = reference(&p, speed, t_end);
-    let order = |on: bool| {
-        let opts = |h: f64| SolverOptions {
-            fixed_step: Some(h),
-            locate_kinks: true,
-            step_on_breakpoints: on,
+    for (method, h, least) in [(FIVE, 1e-3, 4.5), (EIGHT, 2e-3, 6.5)] {
+        let order = |on: bool| {
+            let opts = |h: f64| SolverOptions {
+                fixed_step: Some(h),
+                locate_kinks: true,
+                step_on_breakpoints: on,
+                method,
+            };
+            let e1 = error(&final_state(&p, speed, t_end, opts(h)), &r);
+            let e2 = error(&final_state(&p, speed, t_end, opts(h / 2.0)), &r);
+            eprintln!("{method:?} stepping on kinks {on}: errors {e1:.3e} and {e2:.3e}");
+            (e1 / e2).log2()
         };
-        let e1 = error(&final_state(&p, speed, t_end, opts(1e-3)), &r);
-        let e2 = error(&final_state(&p, speed, t_end, opts(5e-4)), &r);
-        (e1 / e2).log2()
-    };
-    let (with, without) = (order(true), order(false));
-    eprintln!("delay kinks: order {with} stepped onto, {without} ignored");
-    assert!(with > 4.5, "stepping onto the kinks: order {with}");
-    assert!(
-        without < with - 0.6,
-        "ignoring them: order {without} vs {with}"
-    );
+        let (with, without) = (order(true), order(false));
+        eprintln!("{method:?} delay kinks: order {with} stepped onto, {without} ignored");
+        assert!(
+            with > least,
+            "{method:?} stepping onto the kinks: order {with}"
+        );
+        assert!(
+            without < with - 0.6,
+            "{method:?} ignoring them: order {without} vs {with}"
+        );
+    }
 }
 
 #[test]
@@ -165,7 +209,14 @@ fn default_tolerance_keeps_psi_within_a_microradian_at_30_m_s() {
         let mut tight_p = p.clone();
         tight_p.tolerance = 1e-12;
         let mut normal = Simulation::new(p, Inputs::constant(30.0, LOAD), 0.0).unwrap();
+        // The reference is the other Runge–Kutta pair at a tight tolerance, so that an
+        // error of the default method cannot hide in its own reference.
         let mut tight = Simulation::new(tight_p, Inputs::constant(30.0, LOAD), 0.0).unwrap();
+        assert_eq!(normal.solver_options().method, EIGHT);
+        tight.set_solver_options(SolverOptions {
+            method: FIVE,
+            ..SolverOptions::default()
+        });
         let mut worst: f64 = 0.0;
         for k in 1..=2000 {
             let t = k as f64 * 1e-3;
@@ -173,6 +224,7 @@ fn default_tolerance_keeps_psi_within_a_microradian_at_30_m_s() {
             tight.advance_to(t).unwrap();
             worst = worst.max((normal.outputs().psi - tight.outputs().psi).abs());
         }
+        eprintln!("{tyre:?}: max |Δψ| = {worst:.2e} rad over 2 s");
         assert!(worst < 1e-6, "{tyre:?}: max |Δψ| = {worst}");
     }
 }

@@ -29,7 +29,7 @@ use crate::params::{check_value, Parameters, PARAMETERS};
 use crate::simulation::Simulation;
 
 pub const MAGIC: &[u8; 4] = b"NGS1";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 pub const HEADER_LEN: usize = 24;
 const FNV_SEED: u64 = 0xcbf2_9ce4_8422_2325;
 

@@ -72,6 +72,10 @@ pub struct MomentExpansion {
 pub trait TyreModel: Send + Sync + fmt::Debug {
     fn kind(&self) -> TyreKind;
 
+    /// Works out whatever the model keeps derived from the parameters; called when they
+    /// are set or changed, before the next [`TyreModel::loads`].
+    fn configure(&mut self, _p: &Parameters) {}
+
     /// Side force and aligning moment with the load-law branches held at `regime`.
     fn loads(&self, p: &Parameters, x: &ContactState, regime: Regime) -> TyreLoads;
 
@@ -104,6 +108,12 @@ pub trait TyreModel: Send + Sync + fmt::Debug {
 
     /// Restarts the model's memory for a simulation starting at state `x`.
     fn reset(&mut self, _p: &Parameters, _x: &ContactState) {}
+
+    /// Whether the model keeps the accepted steps' dense outputs (a memory of the past):
+    /// the integrator computes a dense output for every step only when it does.
+    fn records_steps(&self) -> bool {
+        false
+    }
 
     /// Records an accepted step (its dense output) in the model's memory.
     fn accept_step(&mut self, _p: &Parameters, _step: &DenseOutput) {}
@@ -150,7 +160,7 @@ impl Clone for Box<dyn TyreModel> {
 /// The tyre model selected by the parameters.
 pub fn new_tyre(p: &Parameters) -> Box<dyn TyreModel> {
     match p.tyre {
-        TyreKind::Somieski => Box::new(Somieski),
+        TyreKind::Somieski => Box::new(Somieski::new(p)),
         TyreKind::VonSchlippe => Box::new(VonSchlippe::default()),
     }
 }

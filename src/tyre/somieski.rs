@@ -5,8 +5,16 @@ use super::{ContactState, MomentExpansion, Regime, TyreLoads, TyreModel};
 use crate::params::{Parameters, TyreKind};
 use std::f64::consts::PI;
 
+/// The load laws' constants, worked out from the parameters when they are set, so that
+/// an evaluation multiplies where the laws divide.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Somieski;
+pub struct Somieski {
+    inverse_sigma: f64,
+    /// π/α_M: the sine's phase per radian of slip.
+    phase_per_slip: f64,
+    /// c_Mα α_M/π: the aligning moment's amplitude per newton of load.
+    moment_per_load: f64,
+}
 
 // Switching functions, in the order of the regime bits.
 const ABOVE_POS_ALPHA_F: usize = 0; // α − α_F
@@ -19,6 +27,12 @@ fn bit(regime: Regime, i: usize) -> bool {
 }
 
 impl Somieski {
+    pub fn new(p: &Parameters) -> Self {
+        let mut tyre = Somieski::default();
+        tyre.configure(p);
+        tyre
+    }
+
     fn side_force(p: &Parameters, alpha: f64, fz: f64, regime: Regime) -> f64 {
         let slope = p.c_f_alpha * fz;
         if bit(regime, ABOVE_POS_ALPHA_F) {
@@ -30,20 +44,24 @@ impl Somieski {
         }
     }
 
-    fn aligning_moment(p: &Parameters, alpha: f64, fz: f64, regime: Regime) -> f64 {
+    fn aligning_moment(&self, alpha: f64, fz: f64, regime: Regime) -> f64 {
         let inside = bit(regime, ABOVE_NEG_ALPHA_M) && !bit(regime, ABOVE_POS_ALPHA_M);
         if inside {
-            let phase = PI * alpha / p.alpha_m;
+            let phase = self.phase_per_slip * alpha;
             if !phase.is_finite() {
                 // A (denormal) alphaM so small that a state within the kink tolerance
                 // of ±alphaM overflows the phase: the law is bounded by
                 // |c_Malpha·Fz·alphaM/π| ≈ 0 there, and 0 is its value at the kink.
                 return 0.0;
             }
-            p.c_m_alpha * fz * (p.alpha_m / PI) * phase.sin()
+            self.moment_per_load * fz * phase.sin()
         } else {
             0.0
         }
+    }
+
+    fn slip(&self, x: &ContactState) -> f64 {
+        x.y1 * self.inverse_sigma
     }
 
     fn regime_at_alpha(p: &Parameters, alpha: f64) -> Regime {
@@ -65,11 +83,17 @@ impl TyreModel for Somieski {
         TyreKind::Somieski
     }
 
+    fn configure(&mut self, p: &Parameters) {
+        self.inverse_sigma = 1.0 / p.sigma;
+        self.phase_per_slip = PI / p.alpha_m;
+        self.moment_per_load = p.c_m_alpha * (p.alpha_m / PI);
+    }
+
     fn loads(&self, p: &Parameters, x: &ContactState, regime: Regime) -> TyreLoads {
-        let alpha = x.y1 / p.sigma;
+        let alpha = self.slip(x);
         TyreLoads {
             fy: Self::side_force(p, alpha, x.fz, regime),
-            mz: Self::aligning_moment(p, alpha, x.fz, regime),
+            mz: self.aligning_moment(alpha, x.fz, regime),
         }
     }
 
@@ -78,7 +102,7 @@ impl TyreModel for Somieski {
     }
 
     fn switching(&self, p: &Parameters, x: &ContactState, index: usize) -> f64 {
-        let alpha = x.y1 / p.sigma;
+        let alpha = self.slip(x);
         match index {
             ABOVE_POS_ALPHA_F => alpha - p.alpha_f,
             ABOVE_NEG_ALPHA_F => alpha + p.alpha_f,
@@ -88,7 +112,7 @@ impl TyreModel for Somieski {
     }
 
     fn may_switch_within(&self, p: &Parameters, y1_low: f64, y1_high: f64) -> bool {
-        let (lo, hi) = (y1_low / p.sigma, y1_high / p.sigma);
+        let (lo, hi) = (y1_low * self.inverse_sigma, y1_high * self.inverse_sigma);
         [p.alpha_f, -p.alpha_f, p.alpha_m, -p.alpha_m]
             .iter()
             .any(|&threshold| lo <= threshold && threshold <= hi)
@@ -99,7 +123,7 @@ impl TyreModel for Somieski {
         let regime = Self::regime_at_alpha(p, psi);
         let loads = TyreLoads {
             fy: Self::side_force(p, psi, fz, regime),
-            mz: Self::aligning_moment(p, psi, fz, regime),
+            mz: Somieski::new(p).aligning_moment(psi, fz, regime),
         };
         loads.swivel_moment(p.e)
     }
@@ -151,7 +175,7 @@ mod tests {
     #[test]
     fn loads_follow_the_piecewise_laws() {
         let p = Parameters::default();
-        let t = Somieski;
+        let t = Somieski::new(&p);
         for alpha_deg in [-15.0, -7.0, -3.0, 0.0, 2.0, 5.0, 6.0, 9.9, 12.0] {
             let alpha: f64 = f64::to_radians(alpha_deg);
             let x = at(alpha * p.sigma);
@@ -170,7 +194,7 @@ mod tests {
     #[test]
     fn a_held_regime_continues_its_branch_past_the_kink() {
         let p = Parameters::default();
-        let t = Somieski;
+        let t = Somieski::new(&p);
         let linear = t.regime_of(&p, &at(0.0));
         let alpha = 6f64.to_radians();
         let l = t.loads(&p, &at(alpha * p.sigma), linear);
@@ -180,7 +204,7 @@ mod tests {
     #[test]
     fn expansion_matches_finite_differences() {
         let p = Parameters::default();
-        let t = Somieski;
+        let t = Somieski::new(&p);
         let m = t.moment_expansion(&p, 0.0, 9000.0);
         let ms = |y1: f64| {
             let x = at(y1);

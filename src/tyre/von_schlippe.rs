@@ -8,7 +8,9 @@
 
 use super::{ContactState, DelayedTerm, MomentExpansion, Regime, TyreLoads, TyreModel};
 use crate::codec::{DecodeError, Reader, Writer};
-use crate::integrator::{eval_dense, eval_dense_slope, DenseOutput};
+use crate::integrator::{
+    eval_dense, eval_dense_slope, DenseCoefficients, DenseOutput, DENSE_TERMS,
+};
 use crate::params::{Parameters, TyreKind};
 
 const PSI: usize = 0;
@@ -31,16 +33,17 @@ const MERGE_FRACTION: f64 = 1e-3;
 /// straight lines (only the first two coefficients non-zero), so Y₁ is linear in s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Segment {
-    s: [f64; 5],
-    y: [f64; 5],
+    s: DenseCoefficients,
+    y: DenseCoefficients,
 }
 
 impl Segment {
     fn line(s0: f64, s1: f64, y0: f64, y1: f64) -> Self {
-        Segment {
-            s: [s0, s1 - s0, 0.0, 0.0, 0.0],
-            y: [y0, y1 - y0, 0.0, 0.0, 0.0],
-        }
+        let mut s = [0.0; DENSE_TERMS];
+        let mut y = [0.0; DENSE_TERMS];
+        (s[0], s[1]) = (s0, s1 - s0);
+        (y[0], y[1]) = (y0, y1 - y0);
+        Segment { s, y }
     }
     fn start(&self) -> f64 {
         self.s[0]
@@ -60,14 +63,14 @@ impl Segment {
 }
 
 /// θ ∈ [0, 1] with s(θ) = target, for a non-decreasing step polynomial s(θ).
-fn solve_theta(s: &[f64; 5], target: f64) -> f64 {
+fn solve_theta(s: &DenseCoefficients, target: f64) -> f64 {
     let (s0, s1) = (s[0], s[0] + s[1]);
     if s1 <= s0 {
         // No travel over the segment: the latest position laid there counts.
         return 1.0;
     }
     let mut theta = ((target - s0) / (s1 - s0)).clamp(0.0, 1.0);
-    let curvature = s[2].abs() + s[3].abs() + s[4].abs();
+    let curvature: f64 = s[2..].iter().map(|c| c.abs()).sum();
     if curvature <= 1e-14 * s[1].abs() {
         // Constant speed over the step: distance is linear in time.
         return theta;
@@ -160,7 +163,7 @@ impl DelayHistory {
     }
 
     /// Appends one accepted step and forgets what lies more than one delay behind.
-    pub fn push_step(&mut self, s: [f64; 5], y: [f64; 5]) {
+    pub fn push_step(&mut self, s: DenseCoefficients, y: DenseCoefficients) {
         let new = Segment { s, y };
         let merge_below = MERGE_FRACTION * self.delay;
         let live_len = self.len();
@@ -221,7 +224,7 @@ impl DelayHistory {
         let initial = r.f64("history initial value")?;
         let start = r.f64("history start")?;
         let delay = r.f64("history delay")?;
-        let n = r.len("history segments", 80)?;
+        let n = r.len("history segments", 16 * DENSE_TERMS)?;
         let mut segments = Vec::with_capacity(n);
         for _ in 0..n {
             segments.push(Segment {
@@ -313,9 +316,13 @@ impl TyreModel for VonSchlippe {
         self.history.reset(x.s, front, 2.0 * p.a);
     }
 
+    fn records_steps(&self) -> bool {
+        true
+    }
+
     fn accept_step(&mut self, p: &Parameters, step: &DenseOutput) {
         let w = p.kinematics.sign() * (p.e - p.a);
-        let mut front = [0.0; 5];
+        let mut front = [0.0; DENSE_TERMS];
         for (k, f) in front.iter_mut().enumerate() {
             *f = step.coeff[Y1][k] + w * step.coeff[PSI][k];
         }
@@ -384,8 +391,9 @@ impl TyreModel for VonSchlippe {
 mod tests {
     use super::*;
 
-    fn linear_step(s0: f64, ds: f64, y0: f64, dy: f64) -> ([f64; 5], [f64; 5]) {
-        ([s0, ds, 0.0, 0.0, 0.0], [y0, dy, 0.0, 0.0, 0.0])
+    fn linear_step(s0: f64, ds: f64, y0: f64, dy: f64) -> (DenseCoefficients, DenseCoefficients) {
+        let seg = Segment::line(s0, s0 + ds, y0, y0 + dy);
+        (seg.s, seg.y)
     }
 
     #[test]
