@@ -50,11 +50,14 @@ impl Method {
         }
     }
 
-    /// Exponent of the error ratio in the step-size rule: 1/(order of the estimate + 1).
-    pub fn error_exponent(self) -> f64 {
+    /// The step-size rule's factor err^(−1/(q+1)), q the order of the error estimate
+    /// (4 for the 5(4) pair, 7 for the combined estimate of the 8(5,3) pair).
+    pub fn step_factor(self, err: f64) -> f64 {
         match self {
-            Method::DormandPrince5 => 0.2,
-            Method::DormandPrince853 => 0.125,
+            Method::DormandPrince5 => err.powf(-0.2),
+            // Three square roots: the same power, at a fraction of powf's latency,
+            // which sits between one step and the next.
+            Method::DormandPrince853 => 1.0 / err.sqrt().sqrt().sqrt(),
         }
     }
 
@@ -326,16 +329,18 @@ impl StepResult {
     }
 }
 
-/// x + h Σ aⱼ kⱼ.
+/// x + h Σ aⱼ kⱼ, with the last stage (the one just evaluated) added last: everything
+/// else is ready before it, so a stage waits for one multiply and one add, not four.
 #[inline(always)]
 fn combine<const M: usize>(x: &State, h: f64, a: [f64; M], k: [&State; M]) -> State {
     let mut y = [0.0; N];
+    let newest = h * a[M - 1];
     for (i, yi) in y.iter_mut().enumerate() {
         let mut sum = 0.0;
-        for j in 0..M {
+        for j in 0..M - 1 {
             sum += a[j] * k[j][i];
         }
-        *yi = x[i] + h * sum;
+        *yi = (x[i] + h * sum) + newest * k[M - 1][i];
     }
     y
 }

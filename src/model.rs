@@ -159,7 +159,8 @@ pub fn evaluate_driven(
     let loads = tyre.loads(p, &contact(x, drive.load), regime);
     let swivel_moment = loads.swivel_moment(p.e);
     let damping_moment = -drive.damping_coefficient * x[PSI_DOT];
-    let psi_ddot = (-p.stiffness(x[PSI]) - p.c * x[PSI_DOT] + swivel_moment + damping_moment)
+    // The tyre's moment is the last to be ready: added last.
+    let psi_ddot = ((damping_moment - p.stiffness(x[PSI]) - p.c * x[PSI_DOT]) + swivel_moment)
         * drive.inverse_inertia;
     let y_dot = v * x[PSI] + (p.e - p.a) * x[PSI_DOT] - drive.speed_over_sigma * x[Y1];
     Snapshot {

@@ -18,6 +18,11 @@ use std::fmt;
 
 /// Typical magnitudes of ψ, ψ̇ and y₁: absolute tolerance = tolerance × scale.
 const ERROR_SCALE: [f64; 3] = [1e-3, 3e-1, 3e-4];
+const INVERSE_ERROR_SCALE: [f64; 3] = [
+    1.0 / ERROR_SCALE[0],
+    1.0 / ERROR_SCALE[1],
+    1.0 / ERROR_SCALE[2],
+];
 const INITIAL_STEP: f64 = 1e-4;
 const MAX_STEP: f64 = 0.05;
 const MAX_ATTEMPTS_PER_ADVANCE: u64 = 50_000_000;
@@ -374,8 +379,8 @@ impl Simulation {
         let magnitude = (0..3)
             .map(|i| self.x[i].abs().max(r.x_new[i].abs()) / ERROR_SCALE[i])
             .fold(0.0, f64::max);
-        let tol = self.params.tolerance * (1.0 + magnitude);
-        let weights = ERROR_SCALE.map(|scale| 1.0 / (tol * scale));
+        let inverse_tol = 1.0 / (self.params.tolerance * (1.0 + magnitude));
+        let weights = INVERSE_ERROR_SCALE.map(|w| w * inverse_tol);
         r.error_norm(&weights)
     }
 
@@ -572,7 +577,7 @@ impl Simulation {
                 self.stats.rejected_steps += 1;
                 let (smallest, _) = method.step_factor_limits();
                 let factor = if finite {
-                    (0.9 * err.powf(-method.error_exponent())).max(smallest)
+                    (0.9 * method.step_factor(err)).max(smallest)
                 } else {
                     smallest
                 };
@@ -650,8 +655,7 @@ impl Simulation {
                 self.stats.kinks_located += 1;
             }
             let (smallest, largest) = method.step_factor_limits();
-            let factor =
-                (0.9 * err.max(1e-10).powf(-method.error_exponent())).clamp(smallest, largest);
+            let factor = (0.9 * method.step_factor(err.max(1e-10))).clamp(smallest, largest);
             let proposal = h * factor;
             self.h_next = if clipped && factor >= 1.0 {
                 self.h_next.max(proposal)

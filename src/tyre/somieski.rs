@@ -54,7 +54,7 @@ impl Somieski {
                 // |c_Malpha·Fz·alphaM/π| ≈ 0 there, and 0 is its value at the kink.
                 return 0.0;
             }
-            self.moment_per_load * fz * phase.sin()
+            self.moment_per_load * fz * sine(phase)
         } else {
             0.0
         }
@@ -75,6 +75,93 @@ impl Somieski {
             .enumerate()
             .filter(|(_, v)| **v > 0.0)
             .fold(0, |r, (i, _)| r | (1 << i))
+    }
+}
+
+/// sin(x), to within a few units in the last place.
+///
+/// The aligning moment is evaluated at every stage, and its sine lies on the chain of
+/// dependent operations that sets the cost of a stage: libm's general-purpose sine was
+/// nearly a third of a simulation's time. Here the phase stays within [−π, π] but for
+/// the overshoot of a step held on its branch past a kink, so one reflection,
+/// sin x = sin(π − x), with a two-part π brings it to [−π/2, π/2], where the Taylor
+/// series to x²¹ is exact to 1.2e-18 ((π/2)²³/23!), evaluated by Estrin's scheme for a
+/// short dependency chain. Phases beyond ±3π/2 take a general reduction. Plain
+/// multiply-adds, since the baseline x86-64 target has no fused instruction and
+/// `mul_add` would call a software fma.
+#[inline]
+fn sine(x: f64) -> f64 {
+    const PI_LO: f64 = 1.2246467991473532e-16; // π − PI
+    const HALF_PI: f64 = 0.5 * PI;
+    let magnitude = x.abs();
+    let r = if magnitude <= HALF_PI {
+        x
+    } else if magnitude <= 3.0 * HALF_PI {
+        // Exact subtraction (Sterbenz), then the rest of π; sin is odd.
+        let reflected = (PI - magnitude) + PI_LO;
+        if x < 0.0 {
+            -reflected
+        } else {
+            reflected
+        }
+    } else {
+        return sine_reduced(x);
+    };
+    sine_series(r)
+}
+
+/// sin r for |r| ≤ π/2.
+#[inline]
+fn sine_series(r: f64) -> f64 {
+    // sin(r)/r = Σ (−1)ⁿ r²ⁿ/(2n+1)!, n = 0..10, as a polynomial in z = r².
+    const C: [f64; 11] = [
+        1.0,
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362880.0,
+        -1.0 / 39916800.0,
+        1.0 / 6227020800.0,
+        -1.0 / 1307674368000.0,
+        1.0 / 355687428096000.0,
+        -1.0 / 121645100408832000.0,
+        1.0 / 51090942171709440000.0,
+    ];
+    let z = r * r;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let p01 = C[0] + C[1] * z;
+    let p23 = C[2] + C[3] * z;
+    let p45 = C[4] + C[5] * z;
+    let p67 = C[6] + C[7] * z;
+    let p89 = C[8] + C[9] * z;
+    let p0123 = p01 + p23 * z2;
+    let p4567 = p45 + p67 * z2;
+    let p8910 = p89 + C[10] * z2;
+    r * ((p0123 + p4567 * z4) + p8910 * z8)
+}
+
+/// sin x for |x| > 3π/2: reduction by a three-part π (Cody–Waite; each part's product
+/// with k is exact) up to 1e6, libm beyond.
+#[cold]
+fn sine_reduced(x: f64) -> f64 {
+    const PI_1: f64 = 3.141592651605606;
+    const PI_2: f64 = 1.9841871583270443e-09;
+    const PI_3: f64 = 1.034036596358821e-18;
+    // Adding and subtracting 1.5·2⁵² rounds to the nearest integer.
+    const ROUND: f64 = 6755399441055744.0;
+    if !(x.abs() < 1e6) {
+        return x.sin();
+    }
+    let k = (x * std::f64::consts::FRAC_1_PI + ROUND) - ROUND;
+    let r = ((x - k * PI_1) - k * PI_2) - k * PI_3;
+    // sin(x) = (−1)ᵏ sin(x − kπ).
+    let value = sine_series(r);
+    if (k as i64) % 2 == 0 {
+        value
+    } else {
+        -value
     }
 }
 
@@ -170,6 +257,21 @@ mod tests {
             s: 0.0,
             fz: 9000.0,
         }
+    }
+
+    #[test]
+    fn sine_matches_libm_to_rounding() {
+        let mut worst: f64 = 0.0;
+        for j in -200_000..=200_000 {
+            let x = j as f64 * (4.0 * PI / 200_000.0) + 1e-7 * (j % 7) as f64;
+            worst = worst.max((sine(x) - x.sin()).abs());
+        }
+        assert!(worst <= 4.0 * f64::EPSILON, "largest difference {worst:e}");
+        for x in [0.0, -0.0, 1e-300, PI, -PI, 0.5 * PI, 1e5 + 0.3, 2e6, -3e7] {
+            assert!((sine(x) - x.sin()).abs() <= 1e-10 * x.abs().max(1.0), "{x}");
+        }
+        assert_eq!(sine(0.0), 0.0);
+        assert!(sine(f64::NAN).is_nan() && sine(f64::INFINITY).is_nan());
     }
 
     #[test]
