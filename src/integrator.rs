@@ -235,6 +235,21 @@ impl StepResult {
         )
     }
 
+    /// Bounds over θ ∈ [0, 1] of q(θ) = (H(θ) − H(0))/θ for the Hermite interpolant H of
+    /// component i: when q keeps one sign the component stays on one side of its start
+    /// value throughout the step.
+    pub fn hermite_departure_bounds(&self, i: usize) -> (f64, f64) {
+        // H − x₀ = θ(Δ + (1−θ)r₂ + θ(1−θ)r₃), r₂ = h f₀ − Δ, r₃ = Δ − h f₁ − r₂.
+        let diff = self.x_new[i] - self.x0[i];
+        let r2 = self.h * self.k[0][i] - diff;
+        let r3 = diff - self.h * self.k_new[i] - r2;
+        let (a, b) = (diff + r2, diff);
+        (
+            a.min(b) + (0.25 * r3).min(0.0),
+            a.max(b) + (0.25 * r3).max(0.0),
+        )
+    }
+
     fn dense_output_5(&self) -> DenseOutput {
         use dp5::*;
         let (h, k) = (self.h, &self.k);

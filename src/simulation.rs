@@ -358,6 +358,7 @@ impl Simulation {
         // Held inputs (no ramp) give the same drive at every stage: work it out once.
         let held = (inputs.speed_rate == 0.0 && inputs.load_rate == 0.0)
             .then(|| model::Drive::at(p, inputs, inputs.t_ref));
+        #[inline(always)]
         move |t, x| {
             stats.rhs_evaluations += 1;
             let drive = held.unwrap_or_else(|| model::Drive::at(p, inputs, t));
@@ -387,15 +388,27 @@ impl Simulation {
     /// Whether a kink of the load laws may lie on the step, judged without the dense
     /// output from the cubic Hermite interpolant of y₁ widened by a margin far larger
     /// than its error (the interpolant's error is O(h⁴), its spread over a step O(h)
-    /// or, at a turning point, O(h²)).
-    fn kink_possible(&self, r: &StepResult) -> bool {
+    /// or, at a turning point, O(h²)). A step that starts on a kink just crossed is not
+    /// searched for that kink again when y₁ leaves it without turning back.
+    fn kink_possible(&self, r: &StepResult, starts_on_kink: bool) -> bool {
         if self.tyre.switching_count() == 0 || !self.options.locate_kinks {
             return false;
         }
         let (low, high) = r.hermite_bounds(Y1);
         let margin = 0.25 * (high - low) + 1e-12 * low.abs().max(high.abs());
-        self.tyre
-            .may_switch_within(&self.params, low - margin, high + margin)
+        let (mut low, mut high) = (low - margin, high + margin);
+        if starts_on_kink {
+            let start = r.x0[Y1];
+            let (q_low, q_high) = r.hermite_departure_bounds(Y1);
+            let q_margin = 0.25 * (q_high - q_low);
+            let beside = 1e-9 * start.abs() + 1e-300;
+            if q_low - q_margin > 0.0 {
+                low = start + beside;
+            } else if q_high + q_margin < 0.0 {
+                high = start - beside;
+            }
+        }
+        self.tyre.may_switch_within(&self.params, low, high)
     }
 
     /// Earliest θ ∈ (0, 1] on the step where a switching function leaves the regime.
@@ -445,7 +458,7 @@ impl Simulation {
                 let (mut ga, mut gb) = (g(a, i), v);
                 let mut last_moved = 0i8;
                 for _ in 0..60 {
-                    if b - a <= 1e-13 {
+                    if b - a <= 1e-12 {
                         break;
                     }
                     let mut m = b - gb * (b - a) / (gb - ga);
@@ -494,6 +507,7 @@ impl Simulation {
         let mut landing_on_kink: Option<usize> = None;
         let mut attempts = 0u64;
         let mut stalled_switches = 0u32;
+        let mut starts_on_kink = false;
         while self.t < t_end {
             attempts += 1;
             if attempts > MAX_ATTEMPTS_PER_ADVANCE {
@@ -591,7 +605,7 @@ impl Simulation {
             // A step redone to end on a located kink needs no new search: the search
             // on the longer step found the earliest switch of all functions.
             let mut flip = landing_on_kink.take();
-            let search = flip.is_none() && self.kink_possible(&result);
+            let search = flip.is_none() && self.kink_possible(&result, starts_on_kink);
             let dense = if search || self.tyre.records_steps() {
                 let mut f = self.rhs();
                 Some(result.dense_output(&mut f))
@@ -607,6 +621,7 @@ impl Simulation {
                     let h_cross = theta * h;
                     if h_cross <= 1e-12 * self.t.abs().max(1.0) || stalled_switches > 8 {
                         // The state sits on the kink: change branch without stepping.
+                        starts_on_kink = false;
                         self.regime ^= 1 << index;
                         self.k1 = None;
                         stalled_switches += 1;
@@ -627,6 +642,7 @@ impl Simulation {
                         self.regime ^= 1 << index;
                         self.k1 = None;
                         stalled_switches = 0;
+                        starts_on_kink = true;
                         self.h_next = self.h_next.max(h_cross);
                         continue;
                     }
@@ -649,6 +665,7 @@ impl Simulation {
             }
             self.k1 = Some(result.k_new);
             stalled_switches = 0;
+            starts_on_kink = flip.is_some();
             if let Some(index) = flip {
                 self.regime ^= 1 << index;
                 self.k1 = None;

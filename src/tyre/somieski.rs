@@ -151,7 +151,8 @@ fn sine_reduced(x: f64) -> f64 {
     const PI_3: f64 = 1.034036596358821e-18;
     // Adding and subtracting 1.5·2⁵² rounds to the nearest integer.
     const ROUND: f64 = 6755399441055744.0;
-    if !(x.abs() < 1e6) {
+    // NaN and infinities go to libm as well.
+    if x.is_nan() || x.abs() >= 1e6 {
         return x.sin();
     }
     let k = (x * std::f64::consts::FRAC_1_PI + ROUND) - ROUND;
