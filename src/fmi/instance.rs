@@ -303,10 +303,24 @@ impl Instance {
         }
     }
 
+    #[inline]
     fn lookup(&self, function: &str, vr: u32, t: VarType) -> Result<&'static Variable, fmi2Status> {
         match variables::lookup(vr) {
             Some(v) if v.var_type == t => Ok(v),
-            Some(v) => Err(self.error(
+            found => Err(self.lookup_failed(function, vr, t, found)),
+        }
+    }
+
+    #[cold]
+    fn lookup_failed(
+        &self,
+        function: &str,
+        vr: u32,
+        t: VarType,
+        found: Option<&'static Variable>,
+    ) -> fmi2Status {
+        match found {
+            Some(v) => self.error(
                 function,
                 &format!(
                     "variable '{}' (vr {vr}) is of type {}, not {}",
@@ -314,11 +328,11 @@ impl Instance {
                     type_name(v.var_type),
                     type_name(t)
                 ),
-            )),
-            None => Err(self.error(
+            ),
+            None => self.error(
                 function,
                 &format!("unknown value reference {vr} for type {}", type_name(t)),
-            )),
+            ),
         }
     }
 
@@ -326,11 +340,20 @@ impl Instance {
         if let Err(s) = self.check(Call::GetValues, function) {
             return s;
         }
-        // First pass: every reference valid (no allocation on this hot path).
+        // First pass: every reference valid, before anything is computed or written.
+        // The variables found are kept for the second pass (on the stack: no
+        // allocation on this hot path) when there are few, as there usually are.
+        const KEPT: usize = 16;
+        let mut kept: [Option<&'static Variable>; KEPT] = [None; KEPT];
         let mut need_outputs = false;
-        for &vr in vrs {
+        for (i, &vr) in vrs.iter().enumerate() {
             match self.lookup(function, vr, t) {
-                Ok(v) => need_outputs |= matches!(v.binding, Binding::Output(_)),
+                Ok(v) => {
+                    need_outputs |= matches!(v.binding, Binding::Output(_));
+                    if let Some(slot) = kept.get_mut(i) {
+                        *slot = Some(v);
+                    }
+                }
                 Err(s) => return s,
             }
         }
@@ -343,8 +366,12 @@ impl Instance {
             Outputs::default()
         };
         let params = self.params();
-        for (slot, &vr) in out.iter_mut().zip(vrs) {
-            if let Some(v) = variables::lookup(vr) {
+        for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {
+            let found = match kept.get(i) {
+                Some(v) => *v,
+                None => variables::lookup(vr),
+            };
+            if let Some(v) = found {
                 *slot = match v.binding {
                     Binding::Input(id) => self.core.inputs.get(id),
                     Binding::Output(id) => id.pick(&outputs),

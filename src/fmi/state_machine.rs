@@ -138,10 +138,11 @@ const TABLE: &[(Call, u16)] = &[
 
 /// Whether `call` is allowed in `state`.
 pub fn allowed(call: Call, state: FmuState) -> bool {
+    // Every get, set and step asks this: the table lists the calls in declaration order
+    // (a test checks it), so it is indexed, not searched.
     TABLE
-        .iter()
-        .find(|(c, _)| *c == call)
-        .is_some_and(|(_, m)| m & state.bit() != 0)
+        .get(call as usize)
+        .is_some_and(|(c, m)| *c == call && m & state.bit() != 0)
 }
 
 /// The states `call` is allowed in (for messages).
@@ -156,6 +157,14 @@ pub fn allowed_states(call: Call) -> Vec<FmuState> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_lists_every_call_in_declaration_order() {
+        for (i, (call, _)) in TABLE.iter().enumerate() {
+            assert_eq!(*call as usize, i, "{call:?}");
+        }
+        assert_eq!(TABLE.len(), Call::GetStatus as usize + 1);
+    }
 
     #[test]
     fn every_call_has_a_row() {
