@@ -52,6 +52,15 @@ pub enum StepFailure {
     TooManySteps {
         t: f64,
     },
+    /// The caller's work budget ([`Simulation::advance_to_within`]) ran out before
+    /// `t_end`: `evaluations` right-hand-side evaluations had been used, at least the
+    /// `budget`, and the simulation stopped at the last accepted step, `t`.
+    EvaluationBudget {
+        t: f64,
+        t_end: f64,
+        evaluations: u64,
+        budget: u64,
+    },
     /// The requested time lies before the current one.
     BackwardsInTime {
         t: f64,
@@ -69,6 +78,17 @@ impl fmt::Display for StepFailure {
             StepFailure::TooManySteps { t } => {
                 write!(f, "too many integration steps at t = {t} s")
             }
+            StepFailure::EvaluationBudget {
+                t,
+                t_end,
+                evaluations,
+                budget,
+            } => write!(
+                f,
+                "integration needed more than {budget} right-hand-side evaluations \
+                 ({evaluations} used) and stopped at t = {t} s, short of {t_end} s \
+                 (stiff dynamics or extreme parameters?)"
+            ),
             StepFailure::BackwardsInTime { t, requested } => {
                 write!(
                     f,
@@ -497,6 +517,24 @@ impl Simulation {
 
     /// Integrates to `t_end`. On failure the simulation stays at the last accepted step.
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), StepFailure> {
+        // No work budget: only the attempt limit bounds the run (the command line's
+        // behaviour, and what every caller had before budgets existed).
+        self.advance_to_within(t_end, u64::MAX)
+    }
+
+    /// Integrates to `t_end` using at most `max_evaluations` right-hand-side evaluations
+    /// (counted from this call, as [`Stats::rhs_evaluations`] counts them), plus the
+    /// evaluations of the one attempted step that is under way when the budget runs
+    /// out: the budget is checked before each attempt, so the overshoot is at most one
+    /// attempt (k1, the stages and the dense output). A run that would need more ends
+    /// in [`StepFailure::EvaluationBudget`] with the simulation at its last accepted
+    /// step, as every failure leaves it, so the caller can read and save that state.
+    /// Evaluations, not wall time, so that where a run stops is deterministic.
+    pub fn advance_to_within(
+        &mut self,
+        t_end: f64,
+        max_evaluations: u64,
+    ) -> Result<(), StepFailure> {
         if !t_end.is_finite() || t_end < self.t {
             return Err(StepFailure::BackwardsInTime {
                 t: self.t,
@@ -508,6 +546,7 @@ impl Simulation {
         let mut attempts = 0u64;
         let mut stalled_switches = 0u32;
         let mut starts_on_kink = false;
+        let evaluations_at_start = self.stats.rhs_evaluations;
         while self.t < t_end {
             attempts += 1;
             if attempts > MAX_ATTEMPTS_PER_ADVANCE {
@@ -518,6 +557,21 @@ impl Simulation {
                 // A previous step ended a rounding error short of the target.
                 self.t = t_end;
                 break;
+            }
+            // After the check above, so that a run that has in effect arrived is never
+            // refused. wrapping_sub: the counter is restored from serialized states and
+            // may wrap; the difference is still the evaluations of this call.
+            let used = self
+                .stats
+                .rhs_evaluations
+                .wrapping_sub(evaluations_at_start);
+            if used >= max_evaluations {
+                return Err(StepFailure::EvaluationBudget {
+                    t: self.t,
+                    t_end,
+                    evaluations: used,
+                    budget: max_evaluations,
+                });
             }
             let preferred = self.options.fixed_step.unwrap_or(self.h_next.min(MAX_STEP));
             let was_forced = forced.is_some();
