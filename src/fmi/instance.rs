@@ -24,8 +24,44 @@ use super::types::*;
 use super::variables::{self, Binding, Causality, InputId, VarType, Variability, Variable};
 use crate::model::Inputs;
 use crate::params::{ParamError, Parameters};
-use crate::simulation::{Outputs, Simulation};
+use crate::simulation::{Outputs, Simulation, StepFailure};
 use std::path::PathBuf;
+
+/// Work budget of one `fmi2DoStep`, in right-hand-side evaluations: the least any step
+/// gets. With extreme but admissible parameters (b2 = -1e12: finite-time blow-up;
+/// b1 or b2 = -1e12 with the smallest Iz) the adaptive step collapses, and without a
+/// budget a 1 ms DoStep ran for up to 35 s until the integrator's attempt limit ended
+/// it, blocking the importer. Evaluations rather than wall time, so that where a step
+/// stops is deterministic (bit-identical reruns, reproducible tests). 2·10⁶
+/// evaluations take 0.04–0.1 s (20–50 ns each on the reference machine), so a hopeless
+/// short step is refused quickly; that is 8× what the most demanding well-posed
+/// admissible corner measured needs for a 1 ms step (2.5·10⁵: von Schlippe, Iz = 1e-6,
+/// tolerance 1e-14) and over 10⁵× the default model (about 16 per ms).
+pub const DOSTEP_MIN_EVALUATIONS: u64 = 2_000_000;
+
+/// Work budget of one `fmi2DoStep` per simulated second of the step, so that a step is
+/// never refused for being long: a 1000 s step of the default model (about 15 500
+/// evaluations per simulated second at 30 m/s) uses 0.02 % of its budget. Measured
+/// rates: 1.9·10⁵/s for the most demanding realistic case (von Schlippe, 100 m/s,
+/// tolerance 1e-14), 2.4·10⁷/s with b1 = +1e12, 3–4.5·10⁷/s with Iz = 1e-6, 7·10⁷/s
+/// with Iz = 1e-6 and tolerance 1e-14: all within this budget for any step the attempt
+/// limit allows. A model that needs more runs 2–5× slower than real time or worse:
+/// c = 1e9 (an eigenvalue of -1e9/s that an explicit method must resolve: 1.9·10⁹/s),
+/// or von Schlippe with b1 = +1e12 and tolerance 1e-14 (1.4·10⁸/s). Its long steps end
+/// in fmi2Discard and can be retried from a saved FMU state with shorter ones, which
+/// the minimum above covers. The price of the generous rate: a hopeless 1 s step is
+/// refused after 2–3 s of wall time (1.8–2.9 s measured) rather than about 0.5 s
+/// (2·10⁷/s would do that, but would refuse the Iz = 1e-6 and b1 = +1e12 corners at
+/// long steps).
+pub const DOSTEP_EVALUATIONS_PER_SECOND: f64 = 1e8;
+
+/// The evaluation budget of a DoStep of `step` seconds: max(minimum, rate × step). The
+/// integrator's own limit of 5·10⁷ attempted steps per advance still applies above it.
+pub fn dostep_evaluation_budget(step: f64) -> u64 {
+    // `as` saturates: a huge or non-finite product becomes u64::MAX (no budget), and
+    // NaN becomes 0 before max(); do_step only passes finite steps > 0.
+    ((DOSTEP_EVALUATIONS_PER_SECOND * step) as u64).max(DOSTEP_MIN_EVALUATIONS)
+}
 
 /// Speed and load as last set (values at the current communication point) and their
 /// time derivatives.
@@ -678,7 +714,8 @@ impl Instance {
         let Some(sim) = self.core.sim.as_mut() else {
             return self.error(F, "no simulation (internal inconsistency)");
         };
-        match sim.advance_to(end) {
+        let budget = dostep_evaluation_budget(step);
+        match sim.advance_to_within(end, budget) {
             Ok(()) => {
                 let i = sim.inputs();
                 self.core.inputs.speed = i.speed_at(end);
@@ -691,10 +728,21 @@ impl Instance {
                 let reached = sim.time();
                 self.core.last_successful_time = reached;
                 self.core.state = FmuState::StepFailed;
+                let why = match failure {
+                    StepFailure::EvaluationBudget { evaluations, .. } => format!(
+                        "work budget of this DoStep exhausted: integration needed more than \
+                         {budget} right-hand-side evaluations for a {step} s step (budget \
+                         max({DOSTEP_MIN_EVALUATIONS}, {DOSTEP_EVALUATIONS_PER_SECOND:e} per \
+                         simulated second)) and stopped at t = {reached} s after {evaluations} \
+                         evaluations (stiff or extreme parameters?); the instance stays at \
+                         that last accepted point"
+                    ),
+                    other => other.to_string(),
+                };
                 self.log(
                     fmi2Discard,
                     &format!(
-                        "{F}: step {current} s -> {end} s could not be completed ({failure}); \
+                        "{F}: step {current} s -> {end} s could not be completed ({why}); \
                          fmi2GetRealStatus(fmi2LastSuccessfulTime) = {reached} s"
                     ),
                 );
