@@ -310,3 +310,271 @@ fn divisor_parameters_have_a_positive_minimum() {
         }
     }
 }
+
+/// Defect 10 (docs/reliability.md, the slowest fuzz calls): with extreme but admissible
+/// stiffness coefficients the adaptive step collapses, limited only by 5·10⁷ attempted
+/// steps per DoStep. Measured for one 1 ms fmi2DoStep without a budget: b2 = -1e12
+/// (finite-time blow-up) 1.5–2 s, then fmi2OK with ψ ≈ 10⁶ rad; b2 = -1e12 with the
+/// smallest Iz, 35 s, then fmi2Discard; b1 = -1e12 with the smallest Iz (ψ ≈ 3000 rad
+/// oscillating at ≈ 10⁹ rad/s) 0.16 s, and 11 s for a 0.1 s step. (b1 = -1e12 with the
+/// default Iz is cheap and returns fmi2OK.) Each DoStep now has a budget of
+/// right-hand-side evaluations and ends in fmi2Discard when it runs out, with the
+/// instance at its last accepted point. The evaluation count, not wall time, is what
+/// is checked: deterministic, no timing flakiness.
+#[test]
+fn a_hopeless_dostep_ends_in_discard_at_its_work_budget() {
+    use nose_gear_shimmy::fmi::instance::dostep_evaluation_budget;
+    let h = 0.001;
+    for (what, extreme) in [
+        ("b1", &[("b1", -1e12), ("Iz", 1e-6)][..]),
+        ("b2", &[("b2", -1e12)][..]),
+    ] {
+        for tyre in [1, 2] {
+            for during in [false, true] {
+                let case = format!("{what} tyre {tyre} during {during}");
+                let u = Unit::new("budget");
+                let set = |u: &Unit| {
+                    for &(name, value) in extreme {
+                        let s = unsafe { fmi2SetReal(u.c, &vr(name), 1, &value) };
+                        assert_eq!(s, fmi2OK, "{case}: {name}: {}", u.sink.last());
+                    }
+                };
+                unsafe {
+                    assert_eq!(fmi2SetupExperiment(u.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+                    assert_eq!(fmi2EnterInitializationMode(u.c), fmi2OK);
+                    assert_eq!(fmi2SetInteger(u.c, &TYRE_MODEL, 1, &tyre), fmi2OK);
+                    if !during {
+                        set(&u);
+                    }
+                    assert_eq!(fmi2ExitInitializationMode(u.c), fmi2OK);
+                }
+                // Set before the run, or (tunable) between steps of a normal run.
+                let mut t = 0.0;
+                if during {
+                    for _ in 0..10 {
+                        assert_eq!(u.step(t, h), fmi2OK, "{case}");
+                        t += h;
+                    }
+                    set(&u);
+                }
+                let before = u.serialized();
+                let evaluations = |u: &Unit| {
+                    let inst =
+                        unsafe { &*(u.c as *const nose_gear_shimmy::fmi::instance::Instance) };
+                    inst.core.sim.as_ref().unwrap().stats().rhs_evaluations
+                };
+                let used_before = evaluations(&u);
+
+                assert_eq!(u.step(t, h), fmi2Discard, "{case}: {}", u.sink.last());
+                let msg = u.sink.last();
+                for word in [
+                    "work budget",
+                    "2000000 right-hand-side evaluations",
+                    "0.001 s step",
+                    "stiff or extreme parameters",
+                    "fmi2LastSuccessfulTime",
+                ] {
+                    assert!(msg.contains(word), "{case}: no '{word}' in {msg}");
+                }
+                // It stopped because of the budget, not the attempt limit, and within
+                // one attempted step of it (16 evaluations: k1, 12 stages, 3 dense).
+                let used = evaluations(&u) - used_before;
+                let budget = dostep_evaluation_budget(h);
+                assert_eq!(budget, 2_000_000);
+                assert!(
+                    (budget..budget + 16).contains(&used),
+                    "{case}: {used} evaluations for a budget of {budget}"
+                );
+
+                // A consistent state at the last accepted point.
+                let o = u.outputs();
+                assert!(o.iter().all(|x| x.is_finite()), "{case}: {o:?}");
+                let mut last = f64::NAN;
+                let mut terminated = fmi2False;
+                unsafe {
+                    assert_eq!(
+                        fmi2GetRealStatus(u.c, fmi2LastSuccessfulTime, &mut last),
+                        fmi2OK
+                    );
+                    assert_eq!(
+                        fmi2GetBooleanStatus(u.c, fmi2Terminated, &mut terminated),
+                        fmi2OK
+                    );
+                }
+                assert!(t < last && last < t + h, "{case}: last successful {last}");
+                assert!(msg.contains(&format!("= {last} s")), "{case}: {msg}");
+                assert_eq!(terminated, fmi2True);
+                assert_eq!(u.step(t, h), fmi2Error, "{case}: DoStep after Discard");
+                assert!(u.sink.last().contains("illegal call sequence"));
+
+                // FMU states may be taken and set after a Discard (every state but
+                // Fatal): the failed state round-trips, and the state from before the
+                // step lets the importer carry on with sane parameters.
+                let failed = u.serialized();
+                u.restore(&before);
+                for &(name, _) in extreme {
+                    let spec = nose_gear_shimmy::params::find_param(name).unwrap();
+                    let value = spec.default_value();
+                    let s = unsafe { fmi2SetReal(u.c, &vr(name), 1, &value) };
+                    assert_eq!(s, fmi2OK, "{case}: {}", u.sink.last());
+                }
+                assert_eq!(u.step(t, h), fmi2OK, "{case}: {}", u.sink.last());
+                assert!(u.outputs().iter().all(|x| x.is_finite()));
+                u.restore(&failed);
+                let mut again = f64::NAN;
+                unsafe {
+                    assert_eq!(
+                        fmi2GetRealStatus(u.c, fmi2LastSuccessfulTime, &mut again),
+                        fmi2OK
+                    );
+                }
+                assert_eq!(again, last, "{case}");
+                assert_eq!(u.serialized(), failed, "{case}");
+
+                // Reset works from the failed state, and the instance runs again.
+                unsafe {
+                    assert_eq!(fmi2Reset(u.c), fmi2OK, "{case}");
+                    assert_eq!(fmi2SetupExperiment(u.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+                    assert_eq!(fmi2EnterInitializationMode(u.c), fmi2OK);
+                    assert_eq!(fmi2ExitInitializationMode(u.c), fmi2OK);
+                }
+                assert_eq!(u.step(0.0, h), fmi2OK, "{case}: {}", u.sink.last());
+                // (FreeInstance when `u` drops, also from a failed state below.)
+                if tyre == 2 {
+                    let v = Unit::new("free-failed");
+                    v.restore(&failed);
+                    drop(v);
+                }
+            }
+        }
+    }
+}
+
+/// The budget in the simulation core: `advance_to_within` stops once `max_evaluations`
+/// right-hand-side evaluations are used (at most one attempted step more), at its last
+/// accepted step, reproducibly, and can carry on from there; a budget that suffices
+/// gives exactly the run without a budget.
+#[test]
+fn advance_to_within_stops_at_the_budget_within_one_attempt() {
+    use nose_gear_shimmy::integrator::{evaluations_per_step, Method};
+    use nose_gear_shimmy::model::Inputs;
+    use nose_gear_shimmy::simulation::StepFailure;
+    use nose_gear_shimmy::{Parameters, Simulation};
+    for method in [Method::DormandPrince853, Method::DormandPrince5] {
+        // k1 when it is not cached, the stages, and the 8(5,3) pair's dense output.
+        let dense = if method == Method::DormandPrince853 {
+            3
+        } else {
+            0
+        };
+        let per_attempt = 1 + evaluations_per_step(method) + dense;
+        let new = |p: Parameters| {
+            let mut sim = Simulation::new(p, Inputs::constant(30.0, 9000.0), 0.0).unwrap();
+            sim.set_solver_options(nose_gear_shimmy::simulation::SolverOptions {
+                method,
+                ..Default::default()
+            });
+            sim
+        };
+        let hopeless = Parameters {
+            b2: -1e12,
+            ..Parameters::default()
+        };
+        for budget in [0, 1, 1000, 12_345, 200_000] {
+            let mut sim = new(hopeless.clone());
+            let result = sim.advance_to_within(0.001, budget);
+            let Err(StepFailure::EvaluationBudget {
+                t,
+                t_end,
+                evaluations,
+                budget: b,
+            }) = result
+            else {
+                panic!("{method:?} budget {budget}: {result:?}");
+            };
+            let used = sim.stats().rhs_evaluations;
+            assert_eq!((b, t_end, evaluations), (budget, 0.001, used));
+            assert!(
+                budget <= used && used < budget + per_attempt,
+                "{method:?}: {used} evaluations for a budget of {budget}"
+            );
+            assert_eq!(t, sim.time());
+            assert!((0.0..0.001).contains(&t));
+            assert!(sim.state().iter().all(|v| v.is_finite()));
+            let message = result.unwrap_err().to_string();
+            assert!(message.contains(&format!("more than {budget} right-hand-side")));
+            // Deterministic: the same budget stops at the same point.
+            let mut twin = new(hopeless.clone());
+            assert!(twin.advance_to_within(0.001, budget).is_err());
+            assert_eq!(twin.time().to_bits(), t.to_bits());
+            assert_eq!(
+                twin.state().map(f64::to_bits),
+                sim.state().map(f64::to_bits)
+            );
+            // The budget counts from each call: a second call gets a fresh one and
+            // moves on from where the first stopped.
+            if budget >= 1000 {
+                assert!(sim.advance_to_within(0.001, budget).is_err());
+                assert!(sim.time() > t, "{method:?} budget {budget}");
+            }
+        }
+
+        // Without a budget, and with exactly the evaluations it needs, the default
+        // model gives the same bits.
+        let mut free = new(Parameters::default());
+        free.advance_to(0.5).unwrap();
+        let needed = free.stats().rhs_evaluations;
+        let mut tight = new(Parameters::default());
+        tight.advance_to_within(0.5, needed).unwrap();
+        assert_eq!(tight.stats(), free.stats());
+        assert_eq!(
+            tight.state().map(f64::to_bits),
+            free.state().map(f64::to_bits)
+        );
+        assert!(new(Parameters::default())
+            .advance_to_within(0.5, needed - per_attempt)
+            .is_err());
+        // Nothing to do needs no budget.
+        assert!(tight.advance_to_within(0.5, 0).is_ok());
+    }
+}
+
+/// The budget never refuses the default model: for communication steps from 1e-5 s to
+/// 100 s (the budget's minimum and its per-second part both in play), both tyre models,
+/// every DoStep returns fmi2OK, bit-identical to the core without a budget.
+#[test]
+fn the_work_budget_never_refuses_the_default_model() {
+    use nose_gear_shimmy::model::Inputs;
+    use nose_gear_shimmy::{Parameters, Simulation, TyreKind};
+    for (tyre, kind) in [(1, TyreKind::Somieski), (2, TyreKind::VonSchlippe)] {
+        for (h, steps) in [
+            (1e-5, 1000),
+            (1e-3, 200),
+            (0.02, 50),
+            (0.1, 20),
+            (1.0, 5),
+            (10.0, 2),
+            (100.0, 1),
+        ] {
+            let u = Unit::initialised("default", tyre, 30.0, 9000.0);
+            let p = Parameters {
+                tyre: kind,
+                ..Parameters::default()
+            };
+            let mut sim = Simulation::new(p, Inputs::constant(30.0, 9000.0), 0.0).unwrap();
+            let mut t = 0.0;
+            for k in 1..=steps {
+                let s = u.step(t, h);
+                assert_eq!(s, fmi2OK, "tyre {tyre} h {h} step {k}: {}", u.sink.last());
+                t += h;
+                sim.advance_to(t).unwrap();
+            }
+            let psi = u.outputs()[0];
+            assert_eq!(
+                psi.to_bits(),
+                sim.outputs().psi.to_bits(),
+                "tyre {tyre} h {h}"
+            );
+        }
+    }
+}
