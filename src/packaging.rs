@@ -181,6 +181,15 @@ as published, 2 the kinematically consistent ones (points behind the swivel move
 <p>The integrator is an adaptive Dormand&ndash;Prince 8(5,3) with relative tolerance <code>tolerance</code>; every
 communication point and every kink of the Somieski load laws is hit exactly, so results do not depend on the
 communication step beyond that tolerance.</p>
+<p><b>Work budget per step.</b> Each <code>fmi2DoStep</code> may use at most max({budget_min}, {budget_rate:e} &times;
+communicationStepSize/s) right-hand-side evaluations. The default model needs about 15&nbsp;500 per simulated
+second, so no sensible step comes near it (a 1000 s step uses 0.02&nbsp;%). With extreme parameters (for example
+<code>b2</code> = &minus;1e12, a finite-time blow-up) the adaptive step collapses; the step then ends in
+<code>fmi2Discard</code> when the budget runs out (within about 0.1 s of wall time for steps up to 20 ms, 2&ndash;3 s per
+simulated second for longer ones, on the reference machine) instead of blocking the importer, with a
+logStatusDiscard message naming the budget. The instance stays at its last accepted integration point:
+<code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> says where, outputs and the FMU state can still be read, and a
+state saved before the step can be restored to retry with shorter steps.</p>
 
 <h2>Variables</h2>
 <table><tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>valid range</th><th>description</th></tr>
@@ -220,6 +229,8 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
 "#,
         id = MODEL_IDENTIFIER,
         guid = crate::fmi::guid(),
+        budget_min = crate::fmi::instance::DOSTEP_MIN_EVALUATIONS,
+        budget_rate = crate::fmi::instance::DOSTEP_EVALUATIONS_PER_SECOND,
         outs = outputs
             .iter()
             .map(|o| format!("<code>{o}</code>"))

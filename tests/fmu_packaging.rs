@@ -63,3 +63,23 @@ fn entry_names_are_checked() {
     }
     assert!(check_entry_name("documentation/index.html").is_ok());
 }
+
+#[test]
+fn the_documentation_states_the_dostep_work_budget_the_fmu_applies() {
+    use nose_gear_shimmy::fmi::instance::{
+        dostep_evaluation_budget, DOSTEP_EVALUATIONS_PER_SECOND, DOSTEP_MIN_EVALUATIONS,
+    };
+    let html = nose_gear_shimmy::packaging::documentation_html();
+    let formula =
+        format!("max({DOSTEP_MIN_EVALUATIONS}, {DOSTEP_EVALUATIONS_PER_SECOND:e} &times;");
+    assert!(
+        html.contains(&formula),
+        "no '{formula}' in the documentation"
+    );
+    assert!(html.contains("fmi2LastSuccessfulTime"));
+    // The formula the page states is the one DoStep uses.
+    for step in [1e-5, 1e-3, 0.02, 0.1, 1.0, 1000.0] {
+        let stated = (DOSTEP_EVALUATIONS_PER_SECOND * step).max(DOSTEP_MIN_EVALUATIONS as f64);
+        assert_eq!(dostep_evaluation_budget(step), stated as u64, "{step}");
+    }
+}
