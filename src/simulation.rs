@@ -380,7 +380,7 @@ impl Simulation {
             .then(|| model::Drive::at(p, inputs, inputs.t_ref));
         #[inline(always)]
         move |t, x| {
-            stats.rhs_evaluations += 1;
+            stats.rhs_evaluations = stats.rhs_evaluations.wrapping_add(1);
             let drive = held.unwrap_or_else(|| model::Drive::at(p, inputs, t));
             // Without kink location each evaluation takes the branch its own state lies
             // on, as a plain integrator would.
@@ -642,7 +642,7 @@ impl Simulation {
             };
             if !finite || err > 1.0 {
                 landing_on_kink = None;
-                self.stats.rejected_steps += 1;
+                self.stats.rejected_steps = self.stats.rejected_steps.wrapping_add(1);
                 let (smallest, _) = method.step_factor_limits();
                 let factor = if finite {
                     (0.9 * method.step_factor(err)).max(smallest)
@@ -689,8 +689,8 @@ impl Simulation {
                         // extension there. Its error, one order below the step's, is made
                         // once per kink, not once per step, so the global order stands;
                         // redoing the step would cost a whole step per kink.
-                        self.stats.accepted_steps += 1;
-                        self.stats.kinks_located += 1;
+                        self.stats.accepted_steps = self.stats.accepted_steps.wrapping_add(1);
+                        self.stats.kinks_located = self.stats.kinks_located.wrapping_add(1);
                         self.t = t0 + h_cross;
                         self.x = d.state(theta);
                         self.regime ^= 1 << index;
@@ -702,7 +702,7 @@ impl Simulation {
                     }
                     // A memory holds whole steps: redo the step so that it ends on the
                     // kink, then change branch.
-                    self.stats.rejected_steps += 1;
+                    self.stats.rejected_steps = self.stats.rejected_steps.wrapping_add(1);
                     forced = Some(h_cross);
                     landing_on_kink = Some(index);
                     continue;
@@ -711,7 +711,7 @@ impl Simulation {
             }
 
             // Accept.
-            self.stats.accepted_steps += 1;
+            self.stats.accepted_steps = self.stats.accepted_steps.wrapping_add(1);
             self.t = if lands_on_end { t_end } else { t0 + h };
             self.x = result.x_new;
             if let Some(d) = &dense {
@@ -723,7 +723,7 @@ impl Simulation {
             if let Some(index) = flip {
                 self.regime ^= 1 << index;
                 self.k1 = None;
-                self.stats.kinks_located += 1;
+                self.stats.kinks_located = self.stats.kinks_located.wrapping_add(1);
             }
             let (smallest, largest) = method.step_factor_limits();
             let factor = (0.9 * method.step_factor(err.max(1e-10))).clamp(smallest, largest);
