@@ -215,23 +215,30 @@ impl Instance {
     }
 
     /// Checks the state machine; logs "illegal call sequence" when the call is refused.
+    #[inline]
     pub fn check(&self, call: Call, function: &str) -> Result<(), fmi2Status> {
         if allowed(call, self.core.state) {
-            return Ok(());
+            Ok(())
+        } else {
+            Err(self.refuse_call(call, function))
         }
+    }
+
+    #[cold]
+    fn refuse_call(&self, call: Call, function: &str) -> fmi2Status {
         let states: Vec<String> = allowed_states(call).into_iter().map(state_name).collect();
         let allowed_in = if states.is_empty() {
             "never (no asynchronous steps)".to_string()
         } else {
             states.join(", ")
         };
-        Err(self.error(
+        self.error(
             function,
             &format!(
                 "illegal call sequence: not allowed in state {} (allowed in: {allowed_in})",
                 state_name(self.core.state)
             ),
-        ))
+        )
     }
 
     pub fn set_debug_logging(&mut self, on: bool, names: &[&str]) -> fmi2Status {
@@ -379,7 +386,7 @@ impl Instance {
         // First pass: every reference valid, before anything is computed or written.
         // The variables found are kept for the second pass (on the stack: no
         // allocation on this hot path) when there are few, as there usually are.
-        const KEPT: usize = 16;
+        const KEPT: usize = 8;
         let mut kept: [Option<&'static Variable>; KEPT] = [None; KEPT];
         let mut need_outputs = false;
         for (i, &vr) in vrs.iter().enumerate() {
@@ -393,13 +400,13 @@ impl Instance {
                 Err(s) => return s,
             }
         }
-        let outputs = if need_outputs {
-            match self.current_outputs(function) {
+        let outputs = match (&self.core.sim, need_outputs) {
+            (_, false) => Outputs::default(),
+            (Some(sim), true) => sim.outputs(),
+            (None, true) => match self.current_outputs(function) {
                 Ok(o) => o,
                 Err(s) => return s,
-            }
-        } else {
-            Outputs::default()
+            },
         };
         let params = self.params();
         for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {

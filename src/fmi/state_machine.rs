@@ -137,6 +137,7 @@ const TABLE: &[(Call, u16)] = &[
 ];
 
 /// Whether `call` is allowed in `state`.
+#[inline]
 pub fn allowed(call: Call, state: FmuState) -> bool {
     // Every get, set and step asks this: the table lists the calls in declaration order
     // (a test checks it), so it is indexed, not searched.
