@@ -51,10 +51,14 @@ impl FourierOrbit {
     }
 
     fn eval(c: &[C64], theta: f64) -> f64 {
+        // e^{ikθ} as powers of e^{iθ}: one sine and cosine per point instead of one per
+        // harmonic (the orbit is evaluated at every stage of the Floquet integration).
+        let step = C64::from_polar(1.0, theta);
+        let mut e = step;
         let mut v = c[0].re;
-        for (k, ck) in c.iter().enumerate().skip(1) {
-            let e = C64::from_polar(1.0, k as f64 * theta);
+        for ck in c.iter().skip(1) {
             v += 2.0 * (ck * e).re;
+            e *= step;
         }
         v
     }
@@ -138,9 +142,12 @@ pub fn half_peak_to_peak(c: &[C64]) -> f64 {
         let mut th = 2.0 * PI * j as f64 / n as f64;
         for _ in 0..8 {
             let (mut d1, mut d2) = (0.0, 0.0);
+            let step = C64::from_polar(1.0, th);
+            let mut power = step;
             for (k, ck) in c.iter().enumerate().skip(1) {
                 let kf = k as f64;
-                let e = ck * C64::from_polar(1.0, kf * th);
+                let e = ck * power;
+                power *= step;
                 d1 += 2.0 * (e * C64::new(0.0, kf)).re;
                 d2 += -2.0 * kf * kf * e.re;
             }
@@ -272,31 +279,55 @@ impl HarmonicBalance {
         })
     }
 
-    fn residual_at(&self, z: &DVector<f64>) -> Result<DVector<f64>, AnalysisError> {
-        let n = self.harmonics;
-        let (psi, omega, speed) = self.unpack(z);
+    /// What the residual needs from (ω, V) alone: the linearisation and, per harmonic k,
+    /// the y₁ factor, det Δ(ikω) and the cofactor of Δ(ikω) that couples the
+    /// nonlinearity into ψ. They hold the delay's e^(−ikωτ), so sparing them is most of
+    /// the cost when only the ψ coefficients move (all but two columns of the Jacobian).
+    fn speed_factors(&self, omega: f64, speed: f64) -> Result<SpeedFactors, AnalysisError> {
         if !(omega > 0.0 && speed > 0.0 && omega.is_finite() && speed.is_finite()) {
             return Err(AnalysisError::NoConvergence(
                 "harmonic balance left the admissible region (ω > 0, V > 0)".into(),
             ));
         }
         let lin = self.linearisation(speed)?;
-        let yk: Vec<C64> = psi
-            .iter()
-            .enumerate()
-            .map(|(k, c)| y_factor(&lin, C64::new(0.0, k as f64 * omega)) * c)
-            .collect();
+        let n = self.harmonics;
+        let mut factors = SpeedFactors {
+            y: Vec::with_capacity(n + 1),
+            det: Vec::with_capacity(n + 1),
+            adj: Vec::with_capacity(n + 1),
+            lin,
+        };
+        for k in 0..=n {
+            let s = C64::new(0.0, k as f64 * omega);
+            let delta = factors.lin.characteristic_matrix(s);
+            factors.y.push(y_factor(&factors.lin, s));
+            factors.det.push(det3(&delta));
+            factors.adj.push(adj01(&delta));
+        }
+        Ok(factors)
+    }
+
+    fn residual_at(&self, z: &DVector<f64>) -> Result<DVector<f64>, AnalysisError> {
+        let (psi, omega, speed) = self.unpack(z);
+        let factors = self.speed_factors(omega, speed)?;
+        Ok(self.residual_with(&factors, &psi))
+    }
+
+    fn residual_with(&self, factors: &SpeedFactors, psi: &[C64]) -> DVector<f64> {
+        let n = self.harmonics;
+        let lin = &factors.lin;
+        let yk: Vec<C64> = psi.iter().zip(&factors.y).map(|(c, f)| f * c).collect();
         // Time samples of ξ_ψ, ξ_y and the nonlinearity.
         let m = self.samples;
         let mut g = vec![0.0; m];
-        for j in 0..m {
+        for (j, gj) in g.iter_mut().enumerate() {
             let (mut p, mut y) = (psi[0].re, yk[0].re);
             for k in 1..=n {
                 let e = self.table[k][j];
                 p += 2.0 * (psi[k] * e).re;
                 y += 2.0 * (yk[k] * e).re;
             }
-            g[j] = 0.5 * lin.b_psi * p * p
+            *gj = 0.5 * lin.b_psi * p * p
                 + lin.c_psi / 6.0 * p * p * p
                 + 0.5 * lin.b_y1 * y * y
                 + lin.c_y1 / 6.0 * y * y * y;
@@ -308,15 +339,11 @@ impl HarmonicBalance {
                 gk += g[j] * self.table[k][j].conj();
             }
             gk /= m as f64;
-            let s = C64::new(0.0, k as f64 * omega);
-            let delta = lin.characteristic_matrix(s);
-            let d = det3(&delta);
-            let a = adj01(&delta);
             // A fixed scale (det Δ(s) ~ s³ for large s): a scale depending on the
             // unknowns would saturate the residual and stall Newton's method.
             let kf = k as f64;
             let scale = self.omega_ref.powi(3) * (1.0 + kf * kf * kf);
-            let res = (d * psi[k] - a * gk) / scale;
+            let res = (factors.det[k] * psi[k] - factors.adj[k] * gk) / scale;
             if k == 0 {
                 r[0] = res.re;
             } else {
@@ -324,8 +351,83 @@ impl HarmonicBalance {
                 r[2 * k] = res.im;
             }
         }
-        Ok(r)
+        r
     }
+}
+
+impl HarmonicBalance {
+    /// Harmonic k and the derivative of ψ_k along unknown c (< 2N): 1 for a real part,
+    /// i for an imaginary part (the layout of [`HarmonicBalance::unpack`]).
+    fn psi_unknown(c: usize) -> (usize, C64) {
+        match c {
+            0 => (0, C64::new(1.0, 0.0)),
+            1 => (1, C64::new(1.0, 0.0)),
+            _ if c % 2 == 0 => (c / 2 + 1, C64::new(1.0, 0.0)),
+            _ => (c.div_ceil(2), C64::new(0.0, 1.0)),
+        }
+    }
+
+    /// The Jacobian's columns for the ψ unknowns, exactly. The residual is linear in ψ
+    /// but for the nonlinearity g(ξ_ψ, ξ_y), whose change along a ψ direction is its
+    /// slope at the samples times that direction's samples: one pass over the samples
+    /// per column instead of two residuals of a central difference.
+    fn psi_jacobian(&self, factors: &SpeedFactors, psi: &[C64], j: &mut DMatrix<f64>) {
+        let n = self.harmonics;
+        let m = self.samples;
+        let lin = &factors.lin;
+        let yk: Vec<C64> = psi.iter().zip(&factors.y).map(|(c, f)| f * c).collect();
+        // Slopes of g in ξ_ψ and ξ_y at the samples.
+        let mut slope_psi = vec![0.0; m];
+        let mut slope_y = vec![0.0; m];
+        for jj in 0..m {
+            let (mut p, mut y) = (psi[0].re, yk[0].re);
+            for k in 1..=n {
+                let e = self.table[k][jj];
+                p += 2.0 * (psi[k] * e).re;
+                y += 2.0 * (yk[k] * e).re;
+            }
+            slope_psi[jj] = lin.b_psi * p + 0.5 * lin.c_psi * p * p;
+            slope_y[jj] = lin.b_y1 * y + 0.5 * lin.c_y1 * y * y;
+        }
+        let mut dg = vec![0.0; m];
+        for c in 0..2 * n {
+            let (k, dpsi) = Self::psi_unknown(c);
+            let dy = factors.y[k] * dpsi;
+            for (jj, d) in dg.iter_mut().enumerate() {
+                let (dp, dyj) = if k == 0 {
+                    (dpsi.re, dy.re)
+                } else {
+                    let e = self.table[k][jj];
+                    (2.0 * (dpsi * e).re, 2.0 * (dy * e).re)
+                };
+                *d = slope_psi[jj] * dp + slope_y[jj] * dyj;
+            }
+            for row_k in 0..=n {
+                let mut dgk = C64::new(0.0, 0.0);
+                for jj in 0..m {
+                    dgk += dg[jj] * self.table[row_k][jj].conj();
+                }
+                dgk /= m as f64;
+                let own = if row_k == k { dpsi } else { C64::new(0.0, 0.0) };
+                let kf = row_k as f64;
+                let scale = self.omega_ref.powi(3) * (1.0 + kf * kf * kf);
+                let d = (factors.det[row_k] * own - factors.adj[row_k] * dgk) / scale;
+                if row_k == 0 {
+                    j[(0, c)] = d.re;
+                } else {
+                    j[(2 * row_k - 1, c)] = d.re;
+                    j[(2 * row_k, c)] = d.im;
+                }
+            }
+        }
+    }
+}
+
+struct SpeedFactors {
+    lin: Linearisation,
+    y: Vec<C64>,
+    det: Vec<C64>,
+    adj: Vec<C64>,
 }
 
 impl Curve for HarmonicBalance {
@@ -338,10 +440,17 @@ impl Curve for HarmonicBalance {
     }
 
     fn eval(&self, z: &DVector<f64>) -> Result<(DVector<f64>, DMatrix<f64>), AnalysisError> {
-        let f = self.residual_at(z)?;
+        let (psi, omega, speed) = self.unpack(z);
+        let base = self.speed_factors(omega, speed)?;
+        let f = self.residual_with(&base, &psi);
         let nu = self.unknowns();
+        // The first 2N unknowns are ψ coefficients: perturbing them leaves (ω, V) and so
+        // the factors unchanged.
+        let psi_unknowns = 2 * self.harmonics;
         let mut j = DMatrix::zeros(nu - 1, nu);
-        for c in 0..nu {
+        self.psi_jacobian(&base, &psi, &mut j);
+        // ω and V enter through the delay's exponentials: central differences.
+        for c in psi_unknowns..nu {
             let h = 1e-7 * z[c].abs().max(1e-3);
             let mut zp = z.clone();
             let mut zm = z.clone();
@@ -544,6 +653,33 @@ mod tests {
             .unwrap()
             .norm();
         assert!(on < 1e-6 * off, "{on:e} vs {off:e}");
+    }
+
+    /// The exact ψ columns of the Jacobian against central differences of the residual,
+    /// at a state with every harmonic non-zero and a large amplitude (strongly nonlinear).
+    #[test]
+    fn the_exact_psi_jacobian_matches_finite_differences() {
+        let p = Parameters {
+            tyre: TyreKind::VonSchlippe,
+            ..Parameters::default()
+        };
+        let hb = HarmonicBalance::new(&p, 9000.0, 5, 140.0, 22.0);
+        let psi: Vec<C64> = (0..=5)
+            .map(|k| C64::new(0.3 / (1.0 + k as f64), if k > 1 { 0.05 * k as f64 } else { 0.0 }))
+            .collect();
+        let z = hb.pack(&psi, 150.0, 24.0);
+        let (_, jac) = hb.eval(&z).unwrap();
+        for c in 0..2 * hb.harmonics {
+            let h = 1e-6;
+            let (mut zp, mut zm) = (z.clone(), z.clone());
+            zp[c] += h;
+            zm[c] -= h;
+            let fd = (hb.residual(&zp).unwrap() - hb.residual(&zm).unwrap()) / (2.0 * h);
+            let column = jac.column(c);
+            let scale = fd.norm().max(1e-12);
+            let diff = (column - &fd).norm();
+            assert!(diff < 1e-7 * scale, "column {c}: |Δ| = {diff:e}, |column| = {scale:e}");
+        }
     }
 
     #[test]
