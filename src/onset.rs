@@ -370,7 +370,8 @@ pub fn count_unstable(lin: &Linearisation) -> StabilityCount {
     while omega < big {
         let next = (omega + step).min(big);
         let f = lin.characteristic(C64::new(0.0, next));
-        let change = wrap(f.arg() - last.arg());
+        // arg(f·conj(last)) is the phase change in (−π, π] with one arctangent.
+        let change = (f * last.conj()).arg();
         if change.abs() > std::f64::consts::FRAC_PI_4 && step > d_min {
             step *= 0.5;
             continue;

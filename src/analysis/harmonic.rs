@@ -362,7 +362,7 @@ impl HarmonicBalance {
         match c {
             0 => (0, C64::new(1.0, 0.0)),
             1 => (1, C64::new(1.0, 0.0)),
-            _ if c % 2 == 0 => (c / 2 + 1, C64::new(1.0, 0.0)),
+            _ if c.is_multiple_of(2) => (c / 2 + 1, C64::new(1.0, 0.0)),
             _ => (c.div_ceil(2), C64::new(0.0, 1.0)),
         }
     }
@@ -665,7 +665,12 @@ mod tests {
         };
         let hb = HarmonicBalance::new(&p, 9000.0, 5, 140.0, 22.0);
         let psi: Vec<C64> = (0..=5)
-            .map(|k| C64::new(0.3 / (1.0 + k as f64), if k > 1 { 0.05 * k as f64 } else { 0.0 }))
+            .map(|k| {
+                C64::new(
+                    0.3 / (1.0 + k as f64),
+                    if k > 1 { 0.05 * k as f64 } else { 0.0 },
+                )
+            })
             .collect();
         let z = hb.pack(&psi, 150.0, 24.0);
         let (_, jac) = hb.eval(&z).unwrap();
@@ -678,7 +683,10 @@ mod tests {
             let column = jac.column(c);
             let scale = fd.norm().max(1e-12);
             let diff = (column - &fd).norm();
-            assert!(diff < 1e-7 * scale, "column {c}: |Δ| = {diff:e}, |column| = {scale:e}");
+            assert!(
+                diff < 1e-7 * scale,
+                "column {c}: |Δ| = {diff:e}, |column| = {scale:e}"
+            );
         }
     }
 
