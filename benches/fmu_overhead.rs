@@ -76,16 +76,41 @@ fn through_c_api(tyre: TyreKind) -> f64 {
 }
 
 /// Median wall time of `runs` runs.
-fn median(runs: usize, f: impl Fn() -> f64) -> Duration {
-    let mut t: Vec<Duration> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            black_box(f());
-            s.elapsed()
-        })
-        .collect();
-    t.sort();
-    t[runs / 2]
+/// Wall time of one call of `f`.
+fn timed(f: impl Fn() -> f64) -> f64 {
+    let s = Instant::now();
+    black_box(f());
+    s.elapsed().as_secs_f64()
+}
+
+/// Median and quartiles of the ratio C API / bare over `pairs` back-to-back pairs of
+/// runs (alternating which goes first), so that a change of machine speed during the
+/// measurement, which on a shared machine is larger than the effect measured, affects
+/// both members of a pair alike.
+fn paired_ratio(tyre: TyreKind, pairs: usize) -> (f64, f64, f64, f64, f64) {
+    let mut ratios = Vec::with_capacity(pairs);
+    let (mut bare_total, mut api_total) = (0.0, 0.0);
+    for i in 0..pairs {
+        let (b, f) = if i % 2 == 0 {
+            let b = timed(|| bare(tyre));
+            (b, timed(|| through_c_api(tyre)))
+        } else {
+            let f = timed(|| through_c_api(tyre));
+            (timed(|| bare(tyre)), f)
+        };
+        bare_total += b;
+        api_total += f;
+        ratios.push(f / b);
+    }
+    ratios.sort_by(f64::total_cmp);
+    let q = |x: f64| ratios[((pairs - 1) as f64 * x).round() as usize];
+    (
+        q(0.5),
+        q(0.25),
+        q(0.75),
+        bare_total / pairs as f64,
+        api_total / pairs as f64,
+    )
 }
 
 fn main() {
@@ -105,20 +130,16 @@ fn main() {
     for tyre in TyreKind::ALL {
         // The two paths compute the same numbers.
         assert_eq!(bare(tyre).to_bits(), through_c_api(tyre).to_bits());
-        let (mut b, mut f) = (Duration::ZERO, Duration::ZERO);
-        // Interleave to share drifts of clock and load fairly.
-        for _ in 0..5 {
-            b += median(5, || bare(tyre));
-            f += median(5, || through_c_api(tyre));
-        }
-        let ratio = f.as_secs_f64() / b.as_secs_f64();
+        let (ratio, low, high, b, f) = paired_ratio(tyre, 201);
         println!(
-            "fmu_overhead {}: bare {:.3} ms, C API {:.3} ms per 1000 x 1 ms steps -> ratio {:.4} (overhead {:+.2} %)",
+            "fmu_overhead {}: bare {:.3} ms, C API {:.3} ms per 1000 x 1 ms steps -> ratio {:.4} (overhead {:+.2} %; quartiles of 201 paired runs {:.4}..{:.4})",
             tyre.cli_name(),
-            b.as_secs_f64() * 1e3 / 5.0,
-            f.as_secs_f64() * 1e3 / 5.0,
+            b * 1e3,
+            f * 1e3,
             ratio,
-            (ratio - 1.0) * 100.0
+            (ratio - 1.0) * 100.0,
+            low,
+            high
         );
     }
 }

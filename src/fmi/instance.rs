@@ -21,7 +21,9 @@ use super::fmu_state;
 use super::logging::{Category, Logger};
 use super::state_machine::{allowed, allowed_states, Call, FmuState};
 use super::types::*;
-use super::variables::{self, Binding, Causality, InputId, VarType, Variability, Variable};
+use super::variables::{
+    self, Binding, Causality, InputId, OutputId, VarType, Variability, Variable,
+};
 use crate::model::Inputs;
 use crate::params::{ParamError, Parameters};
 use crate::simulation::{Outputs, Simulation, StepFailure};
@@ -408,6 +410,7 @@ impl Instance {
                 Err(s) => return s,
             },
         };
+        let outputs = OutputId::in_order(&outputs);
         let params = self.params();
         for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {
             let found = match kept.get(i) {
@@ -417,7 +420,7 @@ impl Instance {
             if let Some(v) = found {
                 *slot = match v.binding {
                     Binding::Input(id) => self.core.inputs.get(id),
-                    Binding::Output(id) => id.pick(&outputs),
+                    Binding::Output(id) => id.pick_from(&outputs),
                     Binding::Param(spec) => (spec.get)(params),
                 };
             }

@@ -91,18 +91,29 @@ pub enum OutputId {
 }
 
 impl OutputId {
+    /// The outputs in the order of the variants, so that [`OutputId::pick_from`] indexes
+    /// instead of branching (a get of several outputs otherwise takes an unpredictable
+    /// branch per value).
+    pub fn in_order(o: &Outputs) -> [f64; 9] {
+        [
+            o.psi,
+            o.psi_dot,
+            o.y,
+            o.alpha,
+            o.fy,
+            o.mz,
+            o.swivel_moment,
+            o.damping_moment,
+            o.distance,
+        ]
+    }
+
+    pub fn pick_from(self, ordered: &[f64; 9]) -> f64 {
+        ordered[self as usize]
+    }
+
     pub fn pick(self, o: &Outputs) -> f64 {
-        match self {
-            OutputId::Psi => o.psi,
-            OutputId::PsiDot => o.psi_dot,
-            OutputId::Y => o.y,
-            OutputId::Alpha => o.alpha,
-            OutputId::Fy => o.fy,
-            OutputId::Mz => o.mz,
-            OutputId::Ms => o.swivel_moment,
-            OutputId::Md => o.damping_moment,
-            OutputId::Distance => o.distance,
-        }
+        self.pick_from(&Self::in_order(o))
     }
 }
 
@@ -495,6 +506,37 @@ pub fn table_guid() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_output_picks_its_own_field() {
+        let o = Outputs {
+            psi: 1.0,
+            psi_dot: 2.0,
+            y: 3.0,
+            alpha: 4.0,
+            fy: 5.0,
+            mz: 6.0,
+            swivel_moment: 7.0,
+            damping_moment: 8.0,
+            speed: 9.0,
+            load: 10.0,
+            distance: 11.0,
+        };
+        let expected = [
+            (OutputId::Psi, o.psi),
+            (OutputId::PsiDot, o.psi_dot),
+            (OutputId::Y, o.y),
+            (OutputId::Alpha, o.alpha),
+            (OutputId::Fy, o.fy),
+            (OutputId::Mz, o.mz),
+            (OutputId::Ms, o.swivel_moment),
+            (OutputId::Md, o.damping_moment),
+            (OutputId::Distance, o.distance),
+        ];
+        for (id, value) in expected {
+            assert_eq!(id.pick(&o), value, "{id:?}");
+        }
+    }
 
     #[test]
     fn value_references_are_unique_and_lookup_agrees() {
