@@ -120,10 +120,15 @@ fn main() {
 
     // One timed run of each, and the brute force at equal accuracy.
     for tyre in TyreKind::ALL {
-        let (t_cont, d) = time_once(|| branch(tyre));
+        // The continuation takes tens of milliseconds: the median of several runs, so
+        // that one run slowed by the shared machine does not set the ratio.
+        let mut runs: Vec<f64> = (0..7).map(|_| time_once(|| branch(tyre)).0).collect();
+        runs.sort_by(f64::total_cmp);
+        let t_cont = runs[runs.len() / 2];
+        let d = branch(tyre);
         let b = &d.branches[0];
         println!(
-            "{tyre}: continuation {t_cont:.3} s for the whole branch ({} cycles, onset to 80 m/s, with Floquet multipliers)",
+            "{tyre}: continuation {t_cont:.3} s for the whole branch (median of 7 runs; {} cycles, onset to 80 m/s, with Floquet multipliers)",
             b.points.len()
         );
         for (margin, uniform, what) in [
