@@ -5,7 +5,8 @@
 //! ```text
 //! offset  size  field
 //! 0       4     magic "NGS1"
-//! 4       4     format version (u32) = 1
+//! 4       4     format version (u32) = 2 (1 held 5-coefficient delay segments and
+//!               no integration method)
 //! 8       8     payload length in bytes (u64)
 //! 16      8     FNV-1a 64 checksum of the payload (u64)
 //! 24      n     payload
@@ -15,8 +16,8 @@
 //! `PARAMETERS` (f64); speed, speed rate, load, load rate (f64); start time (f64); stop
 //! time flag (u8) and value (f64); current communication point and last successful time
 //! (f64); simulation flag (u8) and, if set, the simulation (`Simulation::write_state`:
-//! state, integrator step size, FSAL derivative, tyre memory incl. the von Schlippe
-//! delay history).
+//! state, integrator step size, FSAL derivative, solver options incl. the integration
+//! method, tyre memory incl. the von Schlippe delay history of 8-coefficient segments).
 //!
 //! Decoding checks the magic, version, length, checksum, every value's range and that no
 //! byte is left over; any failure is an error and produces nothing.
