@@ -405,6 +405,14 @@ impl Simulation {
         r.error_norm(&weights)
     }
 
+    /// Changes to the other branch of load law `index` at a located kink. The other
+    /// functions' bits are taken from the state: where two thresholds coincide (say
+    /// alphaF = alphaM) both are crossed at the kink the search found for one of them.
+    fn cross_kink(&mut self, index: usize) {
+        let bit = 1 << index;
+        self.regime = ((self.regime ^ bit) & bit) | (self.regime_here() & !bit);
+    }
+
     /// Whether a kink of the load laws may lie on the step, judged without the dense
     /// output from the cubic Hermite interpolant of y₁ widened by a margin far larger
     /// than its error (the interpolant's error is O(h⁴), its spread over a step O(h)
@@ -421,11 +429,12 @@ impl Simulation {
             let start = r.x0[Y1];
             let (q_low, q_high) = r.hermite_departure_bounds(Y1);
             let q_margin = 0.25 * (q_high - q_low);
-            let beside = 1e-9 * start.abs() + 1e-300;
+            // Open at the start value: a threshold equal to it has been crossed (the
+            // regime holds every function's side, see `cross_kink`), any other is kept.
             if q_low - q_margin > 0.0 {
-                low = start + beside;
+                low = start.next_up();
             } else if q_high + q_margin < 0.0 {
-                high = start - beside;
+                high = start.next_down();
             }
         }
         self.tyre.may_switch_within(&self.params, low, high)
@@ -693,7 +702,7 @@ impl Simulation {
                         self.stats.kinks_located = self.stats.kinks_located.wrapping_add(1);
                         self.t = t0 + h_cross;
                         self.x = d.state(theta);
-                        self.regime ^= 1 << index;
+                        self.cross_kink(index);
                         self.k1 = None;
                         stalled_switches = 0;
                         starts_on_kink = true;
@@ -721,7 +730,7 @@ impl Simulation {
             stalled_switches = 0;
             starts_on_kink = flip.is_some();
             if let Some(index) = flip {
-                self.regime ^= 1 << index;
+                self.cross_kink(index);
                 self.k1 = None;
                 self.stats.kinks_located = self.stats.kinks_located.wrapping_add(1);
             }

@@ -374,3 +374,43 @@ fn a_ramp_given_as_a_rate_matches_many_small_held_steps() {
         );
     }
 }
+
+/// Two load-law thresholds at the same slip angle (alphaM = alphaF is admissible): the
+/// kink search finds one of the two switching functions, but the state crosses both, so
+/// both branches must change there. The run must match one whose thresholds lie 1e-8
+/// apart, where the two kinks are found one after the other.
+#[test]
+fn coincident_load_thresholds_are_crossed_together() {
+    let angle = 6f64.to_radians();
+    let equal = Parameters {
+        alpha_f: angle,
+        alpha_m: angle,
+        ..params(TyreKind::Somieski)
+    };
+    let apart = Parameters {
+        alpha_m: angle * (1.0 + 1e-8),
+        ..equal.clone()
+    };
+    let record = |p: &Parameters| {
+        let mut sim = Simulation::new(p.clone(), Inputs::constant(30.0, LOAD), 0.0).unwrap();
+        (1..=3000)
+            .map(|k| {
+                sim.advance_to(k as f64 * 1e-3).unwrap();
+                sim.outputs().psi
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (a, b) = (record(&equal), record(&apart));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let peak = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    eprintln!("coincident thresholds: max |Δψ| = {worst:.2e} rad over 3 s, peak {peak:.4} rad");
+    assert!(
+        peak > 0.3,
+        "the run should reach the limit cycle, peak {peak}"
+    );
+    assert!(worst < 1e-6, "max |Δψ| = {worst} rad");
+}
