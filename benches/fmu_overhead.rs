@@ -75,7 +75,6 @@ fn through_c_api(tyre: TyreKind) -> f64 {
     acc
 }
 
-/// Median wall time of `runs` runs.
 /// Wall time of one call of `f`.
 fn timed(f: impl Fn() -> f64) -> f64 {
     let s = Instant::now();

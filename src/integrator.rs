@@ -205,14 +205,6 @@ impl StepResult {
         }
     }
 
-    /// Right-hand-side evaluations [`StepResult::dense_output`] costs.
-    pub fn dense_output_evaluations(&self) -> u64 {
-        match self.method {
-            Method::DormandPrince5 => 0,
-            Method::DormandPrince853 => 3,
-        }
-    }
-
     /// The step's continuous extension (for the 8(5,3) pair, three more evaluations).
     pub fn dense_output<F>(&self, f: &mut F) -> DenseOutput
     where
@@ -895,11 +887,13 @@ mod tests {
         // Step sizes where the error is in the asymptotic range and well above rounding
         // (the 5(4) pair's Riccati error changes sign near h = 0.02 and reaches rounding
         // before its ratio settles, so that pair is measured on the oscillator only).
+        let five = Method::DormandPrince5.order() as f64;
         let (osc, _) = measured_order(Method::DormandPrince5, 0.1, 0.1);
-        assert!((osc - 5.0).abs() < 0.3, "5(4): oscillator order {osc}");
+        assert!((osc - five).abs() < 0.3, "5(4): oscillator order {osc}");
+        let eight = Method::DormandPrince853.order() as f64;
         let (osc, ric) = measured_order(Method::DormandPrince853, 0.4, 0.1);
-        assert!((osc - 8.0).abs() < 0.4, "8(5,3): oscillator order {osc}");
-        assert!((ric - 8.0).abs() < 0.4, "8(5,3): Riccati order {ric}");
+        assert!((osc - eight).abs() < 0.4, "8(5,3): oscillator order {osc}");
+        assert!((ric - eight).abs() < 0.4, "8(5,3): Riccati order {ric}");
     }
 
     /// Row sums and the quadrature and simplest tree conditions of the 8(5,3) tableau,

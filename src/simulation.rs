@@ -166,9 +166,20 @@ impl Simulation {
         inputs: Inputs,
         t0: f64,
     ) -> Result<Self, crate::params::ParamError> {
+        let tyre = new_tyre(&params);
+        Self::with_tyre(params, tyre, inputs, t0)
+    }
+
+    /// As [`Simulation::new`] with a tyre model given (a configured one) instead of the one
+    /// the parameters select.
+    pub(crate) fn with_tyre(
+        params: Parameters,
+        tyre: Box<dyn TyreModel>,
+        inputs: Inputs,
+        t0: f64,
+    ) -> Result<Self, crate::params::ParamError> {
         params.validate()?;
         let x = [params.psi0, params.psi_dot0, params.y0, 0.0];
-        let tyre = new_tyre(&params);
         let mut sim = Simulation {
             tyre,
             t: t0,
@@ -874,5 +885,98 @@ impl Inputs {
             self.load.to_bits(),
             self.load_rate.to_bits(),
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tyre::{ContactState, MomentExpansion, Somieski, TyreLoads};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Arc;
+
+    /// Somieski's loads behind a tyre that records every step, as a model with both a
+    /// memory and load kinks would: the integrator must then redo a step that crosses a
+    /// kink instead of ending it on the continuous extension, and hand the memory whole
+    /// steps that tile time without gaps or overlaps.
+    #[derive(Debug, Clone)]
+    struct RecordingSomieski {
+        inner: Somieski,
+        recorded_until: Option<f64>,
+        steps: Arc<AtomicUsize>,
+        gaps: Arc<AtomicUsize>,
+    }
+
+    impl TyreModel for RecordingSomieski {
+        fn kind(&self) -> TyreKind {
+            TyreKind::Somieski
+        }
+        fn configure(&mut self, p: &Parameters) {
+            self.inner.configure(p);
+        }
+        fn loads(&self, p: &Parameters, x: &ContactState, regime: Regime) -> TyreLoads {
+            self.inner.loads(p, x, regime)
+        }
+        fn switching_count(&self) -> usize {
+            self.inner.switching_count()
+        }
+        fn switching(&self, p: &Parameters, x: &ContactState, index: usize) -> f64 {
+            self.inner.switching(p, x, index)
+        }
+        fn may_switch_within(&self, p: &Parameters, low: f64, high: f64) -> bool {
+            self.inner.may_switch_within(p, low, high)
+        }
+        fn records_steps(&self) -> bool {
+            true
+        }
+        fn accept_step(&mut self, _p: &Parameters, step: &DenseOutput) {
+            if let Some(end) = self.recorded_until {
+                if (step.t0 - end).abs() > 1e-15 * end.abs().max(1.0) {
+                    self.gaps.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+            self.recorded_until = Some(step.t0 + step.h);
+            self.steps.fetch_add(1, Ordering::Relaxed);
+        }
+        fn steady_moment(&self, p: &Parameters, psi: f64, fz: f64) -> f64 {
+            self.inner.steady_moment(p, psi, fz)
+        }
+        fn moment_expansion(&self, p: &Parameters, psi_eq: f64, fz: f64) -> MomentExpansion {
+            self.inner.moment_expansion(p, psi_eq, fz)
+        }
+        fn clone_box(&self) -> Box<dyn TyreModel> {
+            Box::new(self.clone())
+        }
+    }
+
+    #[test]
+    fn a_tyre_with_memory_and_kinks_gets_whole_steps_redone_to_each_kink() {
+        let p = Parameters::default();
+        let (steps, gaps) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
+        let tyre = RecordingSomieski {
+            inner: Somieski::new(&p),
+            recorded_until: None,
+            steps: steps.clone(),
+            gaps: gaps.clone(),
+        };
+        let inputs = Inputs::constant(30.0, 9000.0);
+        let mut redone = Simulation::with_tyre(p.clone(), Box::new(tyre), inputs, 0.0).unwrap();
+        let mut ended_on_extension = Simulation::new(p, inputs, 0.0).unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 1..=1000 {
+            let t = k as f64 * 1e-3;
+            redone.advance_to(t).unwrap();
+            ended_on_extension.advance_to(t).unwrap();
+            worst = worst.max((redone.outputs().psi - ended_on_extension.outputs().psi).abs());
+        }
+        let (a, b) = (redone.stats(), ended_on_extension.stats());
+        // Both are accurate to about 1e-7 rad (the default-tolerance test): they agree.
+        assert!(worst < 5e-7, "max |Δψ| = {worst}");
+        assert!(a.kinks_located > 100 && a.kinks_located.abs_diff(b.kinks_located) <= 2);
+        // Redoing costs a step per kink; ending on the extension does not.
+        assert!(a.rejected_steps >= a.kinks_located, "{a:?}");
+        assert_eq!(b.rejected_steps, 0, "{b:?}");
+        assert_eq!(gaps.load(Ordering::Relaxed), 0);
+        assert_eq!(steps.load(Ordering::Relaxed) as u64, a.accepted_steps);
     }
 }

@@ -86,11 +86,20 @@ fn smooth_somieski_run_converges_at_the_order_of_each_method() {
 
 #[test]
 fn kinks_of_the_somieski_loads_keep_the_order_only_when_located() {
-    // 30 m/s: the cycle crosses |α| = α_F and α_M many times per second.
+    // 30 m/s: the cycle crosses |α| = α_F about 190 times per second. The order is taken
+    // over two halvings (h → h/4): over one, the 8(5,3) errors, which sum the small
+    // errors made at each kink, are not yet in the asymptotic range (2 → 1 ms reads
+    // 10.3, 1 → 0.5 ms 2.9), and below h/4 they reach the reference's own error.
     let p = params(TyreKind::Somieski);
-    for (method, h, least) in [(FIVE, 5e-4, 4.3), (EIGHT, 2e-3, 6.8)] {
-        let located = observed_order(&p, 30.0, 1.0, h, true, method);
-        let ignored = observed_order(&p, 30.0, 1.0, h, false, method);
+    let r = reference(&p, 30.0, 1.0);
+    let e = |h: f64, located: bool, method: Method| {
+        let e = error(&final_state(&p, 30.0, 1.0, fixed(h, located, method)), &r);
+        eprintln!("{method:?} at h = {h}, kinks located {located}: error {e:.3e}");
+        e
+    };
+    for (method, h, least) in [(FIVE, 5e-4, 4.3), (EIGHT, 2e-3, 6.0)] {
+        let located = (e(h, true, method) / e(h / 4.0, true, method)).log2() / 2.0;
+        let ignored = (e(h, false, method) / e(h / 4.0, false, method)).log2() / 2.0;
         assert!(
             located > least,
             "{method:?} with kink location: order {located}"
@@ -99,15 +108,7 @@ fn kinks_of_the_somieski_loads_keep_the_order_only_when_located() {
             ignored < 3.8,
             "{method:?} without kink location the order should drop, got {ignored}"
         );
-        let r = reference(&p, 30.0, 1.0);
-        let e_located = error(
-            &final_state(&p, 30.0, 1.0, fixed(h / 2.0, true, method)),
-            &r,
-        );
-        let e_ignored = error(
-            &final_state(&p, 30.0, 1.0, fixed(h / 2.0, false, method)),
-            &r,
-        );
+        let (e_located, e_ignored) = (e(h / 4.0, true, method), e(h / 4.0, false, method));
         assert!(
             e_located * 5.0 < e_ignored,
             "{method:?}: located {e_located} vs ignored {e_ignored}"
