@@ -268,8 +268,22 @@ mod tests {
             worst = worst.max((sine(x) - x.sin()).abs());
         }
         assert!(worst <= 4.0 * f64::EPSILON, "largest difference {worst:e}");
+        // Through the general reduction, up to where libm takes over.
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut reduced: f64 = 0.0;
+        for _ in 0..200_000 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let x = ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e6;
+            reduced = reduced.max((sine(x) - x.sin()).abs());
+        }
+        assert!(
+            reduced <= 4.0 * f64::EPSILON,
+            "largest difference {reduced:e}"
+        );
         for x in [0.0, -0.0, 1e-300, PI, -PI, 0.5 * PI, 1e5 + 0.3, 2e6, -3e7] {
-            assert!((sine(x) - x.sin()).abs() <= 1e-10 * x.abs().max(1.0), "{x}");
+            assert!((sine(x) - x.sin()).abs() <= 4.0 * f64::EPSILON, "{x}");
         }
         assert_eq!(sine(0.0), 0.0);
         assert!(sine(f64::NAN).is_nan() && sine(f64::INFINITY).is_nan());
