@@ -150,16 +150,6 @@ pub fn eval_dense_slope(r: &DenseCoefficients, theta: f64) -> f64 {
     slope
 }
 
-/// Bounds over the step of the cubic Hermite interpolant through the end values and
-/// slopes (h·f) of one component. Costs no evaluation; the caller adds a margin for
-/// the interpolant's error before trusting it.
-pub fn hermite_bounds(x0: f64, x1: f64, slope0: f64, slope1: f64) -> (f64, f64) {
-    let diff = x1 - x0;
-    let r2 = slope0 - diff;
-    let r3 = diff - slope1 - r2;
-    dense_bounds(&[x0, diff, r2, r3, 0.0, 0.0, 0.0, 0.0])
-}
-
 /// Everything one attempted step produced.
 #[derive(Debug, Clone)]
 pub struct StepResult {
@@ -216,25 +206,28 @@ impl StepResult {
         }
     }
 
-    /// Bounds of component i over the step from the cubic Hermite interpolant of the
-    /// step's end points (free; see [`hermite_bounds`]).
+    /// The cubic Hermite interpolant of component i through the step's end values and
+    /// slopes, in the nested form's first four coefficients (which both continuous
+    /// extensions share): x₀, Δ, r₂ = h f₀ − Δ, r₃ = Δ − h f₁ − r₂. Costs no evaluation.
+    fn hermite(&self, i: usize) -> [f64; 4] {
+        let diff = self.x_new[i] - self.x0[i];
+        let r2 = self.h * self.k[0][i] - diff;
+        [self.x0[i], diff, r2, diff - self.h * self.k_new[i] - r2]
+    }
+
+    /// Bounds of component i over the step from its cubic Hermite interpolant: free, and
+    /// the caller adds a margin for the interpolant's error before trusting them.
     pub fn hermite_bounds(&self, i: usize) -> (f64, f64) {
-        hermite_bounds(
-            self.x0[i],
-            self.x_new[i],
-            self.h * self.k[0][i],
-            self.h * self.k_new[i],
-        )
+        let [x0, diff, r2, r3] = self.hermite(i);
+        dense_bounds(&[x0, diff, r2, r3, 0.0, 0.0, 0.0, 0.0])
     }
 
     /// Bounds over θ ∈ [0, 1] of q(θ) = (H(θ) − H(0))/θ for the Hermite interpolant H of
     /// component i: when q keeps one sign the component stays on one side of its start
     /// value throughout the step.
     pub fn hermite_departure_bounds(&self, i: usize) -> (f64, f64) {
-        // H − x₀ = θ(Δ + (1−θ)r₂ + θ(1−θ)r₃), r₂ = h f₀ − Δ, r₃ = Δ − h f₁ − r₂.
-        let diff = self.x_new[i] - self.x0[i];
-        let r2 = self.h * self.k[0][i] - diff;
-        let r3 = diff - self.h * self.k_new[i] - r2;
+        // H − x₀ = θ(Δ + (1−θ)r₂ + θ(1−θ)r₃).
+        let [_, diff, r2, r3] = self.hermite(i);
         let (a, b) = (diff + r2, diff);
         (
             a.min(b) + (0.25 * r3).min(0.0),
@@ -247,13 +240,12 @@ impl StepResult {
         let (h, k) = (self.h, &self.k);
         let mut coeff = [[0.0; DENSE_TERMS]; N];
         for (i, c) in coeff.iter_mut().enumerate() {
-            let ydiff = self.x_new[i] - self.x0[i];
-            let bspl = h * k[0][i] - ydiff;
+            let [x0, diff, r2, r3] = self.hermite(i);
             *c = [
-                self.x0[i],
-                ydiff,
-                bspl,
-                ydiff - h * self.k_new[i] - bspl,
+                x0,
+                diff,
+                r2,
+                r3,
                 h * (D1 * k[0][i]
                     + D3 * k[2][i]
                     + D4 * k[3][i]
@@ -312,8 +304,7 @@ impl StepResult {
         ];
         let mut coeff = [[0.0; DENSE_TERMS]; N];
         for (i, c) in coeff.iter_mut().enumerate() {
-            let ydiff = self.x_new[i] - x[i];
-            let bspl = h * k[0][i] - ydiff;
+            let [x0, diff, r2, r3] = self.hermite(i);
             let row = |d: &[f64; 12]| -> f64 {
                 h * d
                     .iter()
@@ -321,16 +312,7 @@ impl StepResult {
                     .map(|(di, s)| di * s[i])
                     .sum::<f64>()
             };
-            *c = [
-                x[i],
-                ydiff,
-                bspl,
-                ydiff - h * k13[i] - bspl,
-                row(&D4),
-                row(&D5),
-                row(&D6),
-                row(&D7),
-            ];
+            *c = [x0, diff, r2, r3, row(&D4), row(&D5), row(&D6), row(&D7)];
         }
         DenseOutput { t0: t, h, coeff }
     }
