@@ -334,33 +334,6 @@ fn somieski_point(sh: &Shooting, z: &DVector<f64>) -> Result<OrbitPoint, Analysi
     })
 }
 
-/// Half of (max − min) of periodic samples, each extremum refined by a parabola.
-pub fn half_range_periodic(v: &[f64]) -> f64 {
-    let n = v.len();
-    if n < 3 {
-        return 0.0;
-    }
-    let (mut imax, mut imin) = (0, 0);
-    for i in 0..n {
-        if v[i] > v[imax] {
-            imax = i;
-        }
-        if v[i] < v[imin] {
-            imin = i;
-        }
-    }
-    let refine = |i: usize| {
-        let (a, b, c) = (v[(i + n - 1) % n], v[i], v[(i + 1) % n]);
-        let den = a - 2.0 * b + c;
-        if den == 0.0 {
-            b
-        } else {
-            b - 0.125 * (c - a) * (c - a) / den
-        }
-    };
-    0.5 * (refine(imax) - refine(imin))
-}
-
 fn in_range(v: f64, range: (f64, f64)) -> bool {
     v >= range.0 && v <= range.1
 }
@@ -642,14 +615,5 @@ mod tests {
         let mut pts = vec![point(20.0, &[(0.5, 0.0)]), point(20.1, &[(0.6, 0.0)])];
         classify(&mut pts, &[1.0, 1.0]);
         assert_eq!(pts[1].event, None);
-    }
-
-    #[test]
-    fn half_range_of_periodic_samples_is_refined() {
-        let n = 32;
-        let v: Vec<f64> = (0..n)
-            .map(|k| 0.3 * (2.0 * PI * k as f64 / n as f64 + 0.1).cos())
-            .collect();
-        assert!((half_range_periodic(&v) - 0.3).abs() < 1e-4);
     }
 }
