@@ -313,43 +313,65 @@ impl HarmonicBalance {
         Ok(self.residual_with(&factors, &psi))
     }
 
-    fn residual_with(&self, factors: &SpeedFactors, psi: &[C64]) -> DVector<f64> {
-        let n = self.harmonics;
-        let lin = &factors.lin;
+    /// ξ_ψ and ξ_y at the M sample instants of one period.
+    fn samples(&self, factors: &SpeedFactors, psi: &[C64]) -> (Vec<f64>, Vec<f64>) {
         let yk: Vec<C64> = psi.iter().zip(&factors.y).map(|(c, f)| f * c).collect();
-        // Time samples of ξ_ψ, ξ_y and the nonlinearity.
-        let m = self.samples;
-        let mut g = vec![0.0; m];
-        for (j, gj) in g.iter_mut().enumerate() {
-            let (mut p, mut y) = (psi[0].re, yk[0].re);
-            for k in 1..=n {
-                let e = self.table[k][j];
-                p += 2.0 * (psi[k] * e).re;
-                y += 2.0 * (yk[k] * e).re;
-            }
-            *gj = 0.5 * lin.b_psi * p * p
-                + lin.c_psi / 6.0 * p * p * p
-                + 0.5 * lin.b_y1 * y * y
-                + lin.c_y1 / 6.0 * y * y * y;
+        (0..self.samples)
+            .map(|j| {
+                let (mut p, mut y) = (psi[0].re, yk[0].re);
+                for k in 1..=self.harmonics {
+                    let e = self.table[k][j];
+                    p += 2.0 * (psi[k] * e).re;
+                    y += 2.0 * (yk[k] * e).re;
+                }
+                (p, y)
+            })
+            .unzip()
+    }
+
+    /// Balance equation k, (det Δ(ikω) ψ_k − C(ikω) g_k)/scale_k, with g_k the k-th
+    /// Fourier coefficient of the sampled nonlinearity `g`. Linear in (ψ_k, g), so it
+    /// serves the residual and its derivatives alike.
+    fn balance(&self, factors: &SpeedFactors, k: usize, psi_k: C64, g: &[f64]) -> C64 {
+        let mut gk = C64::new(0.0, 0.0);
+        for (gj, e) in g.iter().zip(&self.table[k]) {
+            gk += gj * e.conj();
         }
-        let mut r = DVector::zeros(2 * n + 1);
-        for k in 0..=n {
-            let mut gk = C64::new(0.0, 0.0);
-            for j in 0..m {
-                gk += g[j] * self.table[k][j].conj();
-            }
-            gk /= m as f64;
-            // A fixed scale (det Δ(s) ~ s³ for large s): a scale depending on the
-            // unknowns would saturate the residual and stall Newton's method.
-            let kf = k as f64;
-            let scale = self.omega_ref.powi(3) * (1.0 + kf * kf * kf);
-            let res = (factors.det[k] * psi[k] - factors.adj[k] * gk) / scale;
-            if k == 0 {
-                r[0] = res.re;
-            } else {
-                r[2 * k - 1] = res.re;
-                r[2 * k] = res.im;
-            }
+        gk /= self.samples as f64;
+        // A fixed scale (det Δ(s) ~ s³ for large s): a scale depending on the
+        // unknowns would saturate the residual and stall Newton's method.
+        let kf = k as f64;
+        let scale = self.omega_ref.powi(3) * (1.0 + kf * kf * kf);
+        (factors.det[k] * psi_k - factors.adj[k] * gk) / scale
+    }
+
+    /// Writes balance equation k into its rows: the real part of k = 0 (ψ₀ is real),
+    /// real and imaginary parts of the others.
+    fn put_balance(k: usize, value: C64, mut write: impl FnMut(usize, f64)) {
+        if k == 0 {
+            write(0, value.re);
+        } else {
+            write(2 * k - 1, value.re);
+            write(2 * k, value.im);
+        }
+    }
+
+    fn residual_with(&self, factors: &SpeedFactors, psi: &[C64]) -> DVector<f64> {
+        let lin = &factors.lin;
+        let (p, y) = self.samples(factors, psi);
+        let g: Vec<f64> = p
+            .iter()
+            .zip(&y)
+            .map(|(&p, &y)| {
+                0.5 * lin.b_psi * p * p
+                    + lin.c_psi / 6.0 * p * p * p
+                    + 0.5 * lin.b_y1 * y * y
+                    + lin.c_y1 / 6.0 * y * y * y
+            })
+            .collect();
+        let mut r = DVector::zeros(2 * self.harmonics + 1);
+        for (k, &psi_k) in psi.iter().enumerate().take(self.harmonics + 1) {
+            Self::put_balance(k, self.balance(factors, k, psi_k, &g), |row, v| r[row] = v);
         }
         r
     }
@@ -372,25 +394,19 @@ impl HarmonicBalance {
     /// slope at the samples times that direction's samples: one pass over the samples
     /// per column instead of two residuals of a central difference.
     fn psi_jacobian(&self, factors: &SpeedFactors, psi: &[C64], j: &mut DMatrix<f64>) {
-        let n = self.harmonics;
-        let m = self.samples;
         let lin = &factors.lin;
-        let yk: Vec<C64> = psi.iter().zip(&factors.y).map(|(c, f)| f * c).collect();
         // Slopes of g in ξ_ψ and ξ_y at the samples.
-        let mut slope_psi = vec![0.0; m];
-        let mut slope_y = vec![0.0; m];
-        for jj in 0..m {
-            let (mut p, mut y) = (psi[0].re, yk[0].re);
-            for k in 1..=n {
-                let e = self.table[k][jj];
-                p += 2.0 * (psi[k] * e).re;
-                y += 2.0 * (yk[k] * e).re;
-            }
-            slope_psi[jj] = lin.b_psi * p + 0.5 * lin.c_psi * p * p;
-            slope_y[jj] = lin.b_y1 * y + 0.5 * lin.c_y1 * y * y;
-        }
-        let mut dg = vec![0.0; m];
-        for c in 0..2 * n {
+        let (p, y) = self.samples(factors, psi);
+        let slope_psi: Vec<f64> = p
+            .iter()
+            .map(|&p| lin.b_psi * p + 0.5 * lin.c_psi * p * p)
+            .collect();
+        let slope_y: Vec<f64> = y
+            .iter()
+            .map(|&y| lin.b_y1 * y + 0.5 * lin.c_y1 * y * y)
+            .collect();
+        let mut dg = vec![0.0; self.samples];
+        for c in 0..2 * self.harmonics {
             let (k, dpsi) = Self::psi_unknown(c);
             let dy = factors.y[k] * dpsi;
             for (jj, d) in dg.iter_mut().enumerate() {
@@ -402,22 +418,10 @@ impl HarmonicBalance {
                 };
                 *d = slope_psi[jj] * dp + slope_y[jj] * dyj;
             }
-            for row_k in 0..=n {
-                let mut dgk = C64::new(0.0, 0.0);
-                for jj in 0..m {
-                    dgk += dg[jj] * self.table[row_k][jj].conj();
-                }
-                dgk /= m as f64;
+            for row_k in 0..=self.harmonics {
                 let own = if row_k == k { dpsi } else { C64::new(0.0, 0.0) };
-                let kf = row_k as f64;
-                let scale = self.omega_ref.powi(3) * (1.0 + kf * kf * kf);
-                let d = (factors.det[row_k] * own - factors.adj[row_k] * dgk) / scale;
-                if row_k == 0 {
-                    j[(0, c)] = d.re;
-                } else {
-                    j[(2 * row_k - 1, c)] = d.re;
-                    j[(2 * row_k, c)] = d.im;
-                }
+                let d = self.balance(factors, row_k, own, &dg);
+                Self::put_balance(row_k, d, |row, v| j[(row, c)] = v);
             }
         }
     }
