@@ -566,6 +566,7 @@ impl Simulation {
         let mut attempts = 0u64;
         let mut stalled_switches = 0u32;
         let mut starts_on_kink = false;
+        let records_steps = self.tyre.records_steps();
         let evaluations_at_start = self.stats.rhs_evaluations;
         while self.t < t_end {
             attempts += 1;
@@ -680,7 +681,7 @@ impl Simulation {
             // on the longer step found the earliest switch of all functions.
             let mut flip = landing_on_kink.take();
             let search = flip.is_none() && self.kink_possible(&result, starts_on_kink);
-            let dense = if search || self.tyre.records_steps() {
+            let dense = if search || records_steps {
                 let mut f = self.rhs();
                 Some(result.dense_output(&mut f))
             } else {
@@ -704,7 +705,7 @@ impl Simulation {
                         }
                         continue;
                     }
-                    if !self.tyre.records_steps() {
+                    if !records_steps {
                         // End the step on the kink with the state of the continuous
                         // extension there. Its error, one order below the step's, is made
                         // once per kink, not once per step, so the global order stands;
