@@ -1,4 +1,5 @@
-//! Generates a C header of the exported FMI 2.0 API with cbindgen.
+//! The FMU crate's (`crates/fmu`) build script: a C header of the exported FMI 2.0 API,
+//! generated with cbindgen.
 //!
 //! The header goes to `$OUT_DIR/NoseGearShimmy.h` and is copied to
 //! `<target>/<profile>/include/NoseGearShimmy.h` (never into `src/`). A failure to
@@ -8,9 +9,9 @@
 use std::path::{Path, PathBuf};
 
 fn main() {
-    println!("cargo:rerun-if-changed=build.rs");
-    println!("cargo:rerun-if-changed=src/fmi/api.rs");
-    println!("cargo:rerun-if-changed=src/fmi/types.rs");
+    println!("cargo:rerun-if-changed=../../build.rs");
+    println!("cargo:rerun-if-changed=src/api.rs");
+    println!("cargo:rerun-if-changed=src/types.rs");
     if let Err(e) = generate() {
         println!("cargo:warning=C header not generated: {e}");
     }
@@ -34,8 +35,8 @@ fn generate() -> Result<(), String> {
     let header = out_dir.join("NoseGearShimmy.h");
     cbindgen::Builder::new()
         .with_config(config)
-        .with_src(Path::new(&crate_dir).join("src/fmi/types.rs"))
-        .with_src(Path::new(&crate_dir).join("src/fmi/api.rs"))
+        .with_src(Path::new(&crate_dir).join("src/types.rs"))
+        .with_src(Path::new(&crate_dir).join("src/api.rs"))
         .generate()
         .map_err(|e| e.to_string())?
         .write_to_file(&header);

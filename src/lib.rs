@@ -1,25 +1,14 @@
-//! NoseGearShimmy: aircraft nose-landing-gear shimmy for system-level simulation.
+//! The `shimmy` command line's crate. It also re-exports the workspace's crates under
+//! one name, the one the integration tests and benchmarks use:
 //!
-//! - [`params`], [`model`], [`tyre`]: the physics (no FFI).
-//! - [`integrator`], [`simulation`]: adaptive time integration with the tyre memory.
-//! - [`onset`]: the exact shimmy-onset (Hopf) speed from the linearised equations.
+//! - `shimmy-core` (`crates/core`): the physics, re-exported at the top level
+//!   ([`params`], [`model`], [`tyre`], [`integrator`], [`simulation`], [`onset`], …);
+//! - `shimmy-fmu` (`crates/fmu`): the FMI 2.0 layer and the FMU's `cdylib`, as [`fmi`];
+//! - `shimmy-analysis` (`crates/analysis`): bifurcation analysis, as [`analysis`];
+//! - [`packaging`] (here): writing and checking `NoseGearShimmy.fmu`.
 
-// Matrix and tableau code reads best with explicit indices.
-#![allow(clippy::needless_range_loop)]
+pub use shimmy_analysis as analysis;
+pub use shimmy_core::*;
+pub use shimmy_fmu as fmi;
 
-pub mod analysis;
-pub mod codec;
-pub mod fmi;
-pub mod integrator;
-pub mod model;
-pub mod onset;
-pub mod params;
-pub mod simulation;
-pub mod time_history;
-pub mod tyre;
-
-/// Writing and checking `NoseGearShimmy.fmu` (used by `shimmy fmu`).
 pub mod packaging;
-
-pub use params::{Kinematics, Parameters, TyreKind};
-pub use simulation::{Outputs, Simulation, StepFailure};

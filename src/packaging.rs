@@ -3,9 +3,9 @@
 //! and a loader that opens a packaged Linux library with `dlopen` and runs it through
 //! the C API (used by `shimmy fmu` to show the FMU working).
 
-use crate::fmi::model_description::model_description_xml;
-use crate::fmi::variables::{self, Causality, VarType};
-use crate::fmi::MODEL_IDENTIFIER;
+use shimmy_fmu::model_description::model_description_xml;
+use shimmy_fmu::variables::{self, Causality, VarType};
+use shimmy_fmu::MODEL_IDENTIFIER;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
@@ -228,9 +228,9 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
 </body></html>
 "#,
         id = MODEL_IDENTIFIER,
-        guid = crate::fmi::guid(),
-        budget_min = crate::fmi::instance::DOSTEP_MIN_EVALUATIONS,
-        budget_rate = crate::fmi::instance::DOSTEP_EVALUATIONS_PER_SECOND,
+        guid = shimmy_fmu::guid(),
+        budget_min = shimmy_fmu::instance::DOSTEP_MIN_EVALUATIONS,
+        budget_rate = shimmy_fmu::instance::DOSTEP_EVALUATIONS_PER_SECOND,
         outs = outputs
             .iter()
             .map(|o| format!("<code>{o}</code>"))
@@ -245,7 +245,7 @@ pub mod loader {
     //! Loads a shared library with `dlopen` and drives it through its C symbols only.
     #![allow(non_snake_case)]
 
-    use crate::fmi::types::*;
+    use shimmy_fmu::types::*;
     use std::ffi::{c_void, CStr, CString};
     use std::path::Path;
 
@@ -383,12 +383,12 @@ pub mod loader {
     ) -> Result<SmokeReport, String> {
         let lib = Library::open(lib_path)?;
         let mut missing = Vec::new();
-        for name in crate::fmi::api::EXPORTED {
+        for name in shimmy_fmu::api::EXPORTED {
             if lib.symbol(name).is_none() {
                 missing.push(name);
             }
         }
-        let found = crate::fmi::api::EXPORTED.len() - missing.len();
+        let found = shimmy_fmu::api::EXPORTED.len() - missing.len();
         if !missing.is_empty() {
             return Err(format!("missing symbols: {}", missing.join(", ")));
         }

@@ -45,7 +45,7 @@ cargo run --release --quiet -- fmu >/dev/null
 mapfile -t TESTS < <(cargo test --release --no-run --message-format=json 2>/dev/null |
     grep -o '"executable":"[^"]*"' | cut -d'"' -f4)
 exe() { printf '%s\n' "${TESTS[@]}" | grep "/$1-" | head -1; }
-LIB="$TARGET/release/libnose_gear_shimmy.so"
+LIB="$TARGET/release/libshimmy_fmu.so"
 GUID=$(grep -o 'guid="[^"]*"' modelDescription/modelDescription.xml | head -1 | cut -d'"' -f2)
 HEADERS=$(.venv/bin/python -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')
 CC=$(command -v cc || command -v gcc)

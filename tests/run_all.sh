@@ -19,19 +19,19 @@ step "cargo fmt --check"
 cargo fmt --all -- --check
 
 step "cargo clippy --all-targets -- -D warnings"
-cargo clippy --release --all-targets -- -D warnings
+cargo clippy --release --workspace --all-targets -- -D warnings
 
 step "cargo doc"
-RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --quiet
+RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 
 step "build the FMU: cargo run --release -- fmu"
 cargo run --release --quiet -- fmu
 
 step "cargo test --release"
-cargo test --release
+cargo test --release --workspace
 
 step "benchmarks compile"
-cargo bench --no-run --quiet
+cargo bench --workspace --no-run --quiet
 
 step "memory checking (valgrind memcheck)"
 bash tests/memcheck.sh

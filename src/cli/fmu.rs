@@ -6,6 +6,10 @@ use nose_gear_shimmy::fmi::MODEL_IDENTIFIER;
 use nose_gear_shimmy::packaging;
 use std::path::{Path, PathBuf};
 
+/// The workspace package that builds the FMU's library, and that library's file stem.
+const FMU_PACKAGE: &str = "shimmy-fmu";
+const FMU_LIBRARY: &str = "shimmy_fmu";
+
 #[derive(Args)]
 pub struct FmuArgs {
     /// Where to write the FMU.
@@ -24,10 +28,10 @@ pub struct FmuArgs {
     no_build: bool,
 }
 
-/// `cargo run` builds only what the executable needs (the rlib), not the cdylib, so the
-/// library next to the executable may be missing or stale. When this executable lives
-/// in a cargo target directory of this source tree, build the library with the same
-/// profile and target directory first.
+/// `cargo run` builds only what the executable needs (the FMU crate's rlib), not its
+/// cdylib, so the library next to the executable may be missing or stale. When this
+/// executable lives in a cargo target directory of this source tree, build the FMU crate
+/// with the same profile and target directory first.
 fn build_library(exe_dir: &Path) -> Result<(), CliError> {
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
     let profile = exe_dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
@@ -45,12 +49,12 @@ fn build_library(exe_dir: &Path) -> Result<(), CliError> {
         .or_else(|| option_env!("CARGO").map(String::from))
         .unwrap_or_else(|| "cargo".into());
     eprintln!(
-        "building the FMU library: {cargo} build --lib {}",
+        "building the FMU library: {cargo} build -p {FMU_PACKAGE} --lib {}",
         profile_flag.join(" ")
     );
     let status = std::process::Command::new(&cargo)
         .arg("build")
-        .arg("--lib")
+        .args(["-p", FMU_PACKAGE, "--lib"])
         .args(&profile_flag)
         .arg("--manifest-path")
         .arg(&manifest)
@@ -61,7 +65,7 @@ fn build_library(exe_dir: &Path) -> Result<(), CliError> {
         Ok(())
     } else {
         Err(CliError::Failed(format!(
-            "{cargo} build --lib failed ({status})"
+            "{cargo} build -p {FMU_PACKAGE} --lib failed ({status})"
         )))
     }
 }
@@ -75,7 +79,7 @@ fn own_library(no_build: bool) -> Result<PathBuf, CliError> {
         build_library(dir)?;
     }
     let name = format!(
-        "{}nose_gear_shimmy{}",
+        "{}{FMU_LIBRARY}{}",
         std::env::consts::DLL_PREFIX,
         std::env::consts::DLL_SUFFIX
     );
@@ -84,8 +88,8 @@ fn own_library(no_build: bool) -> Result<PathBuf, CliError> {
         Ok(path)
     } else {
         Err(CliError::Failed(format!(
-            "{} not found next to {}: build it with `cargo build --release` \
-             (the library is built together with the shimmy binary), or give --binary PLATFORM=PATH",
+            "{} not found next to {}: build it with `cargo build --release -p {FMU_PACKAGE}`, \
+             or give --binary PLATFORM=PATH",
             name,
             exe.display()
         )))

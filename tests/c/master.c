@@ -1,19 +1,52 @@
 /* A minimal FMI 2.0 Co-Simulation master in C, compiled at test time against the
- * official headers shipped with FMPy (fmpy/c-code). It dlopen()s the FMU's shared
- * library, resolves every one of the 34 functions through the official typedefs, runs a
- * co-simulation and checks the ABI from the C side.
+ * official headers shipped with FMPy (fmpy/c-code). The same source is built twice:
+ * with the system compiler for Linux (dlopen) and with x86_64-w64-mingw32-gcc for
+ * Windows (LoadLibrary, run under Wine), so that the two platforms' binaries are driven
+ * by identical calls and their outputs can be compared line by line.
  *
- * usage: master LIBRARY GUID SPEED DURATION STEP
- * prints: "symbols 34", then "psi_final <%.17g>", "amplitude <%.17g>", "OK" on success.
+ * usage: master LIBRARY GUID TYREMODEL SPEED DURATION STEP
+ *
+ * It resolves every one of the 34 functions through the official typedefs, refuses a
+ * wrong GUID, runs one co-simulation of DURATION s in steps of STEP s with the given
+ * tyre model at SPEED m/s, takes the FMU state half-way, serializes, deserializes and
+ * restores it and replays from there (bit-identical), and sends bad inputs (NULL
+ * arrays, NaN, an unknown value reference, a corrupted state).
+ *
+ * prints, one item a line:
+ *   symbols 34
+ *   psi K BITS            psi after step K, as the 16 hex digits of its IEEE-754 bits
+ *   refused WHAT STATUS LOGGED   a bad input: the status it got, the errors it logged
+ *   psi_final %.17g, amplitude %.17g, OK
+ * Platform-dependent text (pointers, paths) is never printed on stdout.
  */
-#include <dlfcn.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+
+#ifdef _WIN32
+#include <windows.h>
+typedef HMODULE library_t;
+static library_t open_library(const char *path) { return LoadLibraryA(path); }
+static void *find_symbol(library_t lib, const char *name) { return (void *)GetProcAddress(lib, name); }
+static void close_library(library_t lib) { FreeLibrary(lib); }
+static const char *library_error(void) {
+    static char text[32];
+    snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+#else
+#include <dlfcn.h>
+typedef void *library_t;
+static library_t open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *find_symbol(library_t lib, const char *name) { return dlsym(lib, name); }
+static void close_library(library_t lib) { dlclose(lib); }
+static const char *library_error(void) { return dlerror(); }
+#endif
 
 static int errors_logged = 0;
 
@@ -29,19 +62,39 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     fputc('\n', stderr);
 }
 
+/* printf's %a and %llx differ between C runtimes; the bits are printed by hand. */
+static void print_bits(const char *label, long k, double x) {
+    uint64_t bits;
+    char hex[17];
+    memcpy(&bits, &x, sizeof bits);
+    for (int i = 15; i >= 0; i--, bits >>= 4) hex[i] = "0123456789abcdef"[bits & 15];
+    hex[16] = '\0';
+    printf("%s %ld %s\n", label, k, hex);
+}
+
+/* A call that must be refused: fmi2Error and at least one logged error. */
+static int refused(const char *what, fmi2Status status, int logged_before) {
+    int logged = errors_logged - logged_before;
+    printf("refused %s %d %d\n", what, (int)status, logged);
+    return status == fmi2Error && logged >= 1;
+}
+
 #define FAIL(...) do { fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); return 1; } while (0)
 #define CHECK(call) do { fmi2Status s_ = (call); if (s_ != fmi2OK) FAIL("%s returned %d", #call, (int)s_); } while (0)
+#define REFUSE(what, call) do { int before_ = errors_logged; \
+    if (!refused(what, (call), before_)) FAIL("%s was not refused with fmi2Error and a message", what); } while (0)
 
 #define RESOLVE(name) \
-    name##TYPE *name = (name##TYPE *)dlsym(lib, #name); \
+    name##TYPE *name = (name##TYPE *)find_symbol(lib, #name); \
     if (name) found++; else fprintf(stderr, "missing symbol %s\n", #name);
 
 int main(int argc, char **argv) {
-    if (argc != 6) FAIL("usage: master LIBRARY GUID SPEED DURATION STEP");
+    if (argc != 7) FAIL("usage: master LIBRARY GUID TYREMODEL SPEED DURATION STEP");
     const char *path = argv[1], *guid = argv[2];
-    double speed = atof(argv[3]), duration = atof(argv[4]), h = atof(argv[5]);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) FAIL("dlopen: %s", dlerror());
+    fmi2Integer tyre_model = atoi(argv[3]);
+    double speed = atof(argv[4]), duration = atof(argv[5]), h = atof(argv[6]);
+    library_t lib = open_library(path);
+    if (!lib) FAIL("cannot load %s: %s", path, library_error());
     int found = 0;
     RESOLVE(fmi2GetTypesPlatform) RESOLVE(fmi2GetVersion) RESOLVE(fmi2SetDebugLogging)
     RESOLVE(fmi2Instantiate) RESOLVE(fmi2FreeInstance) RESOLVE(fmi2SetupExperiment)
@@ -61,61 +114,73 @@ int main(int argc, char **argv) {
     if (strcmp(fmi2GetVersion(), fmi2Version) != 0) FAIL("version %s", fmi2GetVersion());
 
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    if (fmi2Instantiate("bad", fmi2CoSimulation, "{not-the-guid}", NULL, &cb, fmi2False, fmi2False))
-        FAIL("instantiate with a wrong GUID must return NULL");
-    if (errors_logged != 1) FAIL("the wrong GUID was not logged");
+    int before = errors_logged;
+    fmi2Component wrong = fmi2Instantiate("bad", fmi2CoSimulation, "{not-the-guid}", NULL, &cb, fmi2False, fmi2False);
+    printf("refused wrong-guid %s %d\n", wrong ? "instance" : "NULL", errors_logged - before);
+    if (wrong || errors_logged - before != 1) FAIL("a wrong GUID must give NULL and one logged error");
     fmi2Component c = fmi2Instantiate("master", fmi2CoSimulation, guid, "file:///tmp", &cb, fmi2False, fmi2False);
     if (!c) FAIL("fmi2Instantiate returned NULL");
     const fmi2ValueReference vr_v = 0, vr_psi = 2, vr_tyre = 100, vr_unknown = 4242;
     CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, duration));
     CHECK(fmi2EnterInitializationMode(c));
-    CHECK(fmi2SetReal(c, &vr_v, 1, &speed));
     fmi2Integer tyre = 0;
     CHECK(fmi2GetInteger(c, &vr_tyre, 1, &tyre));
     if (tyre != 1) FAIL("tyreModel start %d", tyre);
+    CHECK(fmi2SetInteger(c, &vr_tyre, 1, &tyre_model));
+    CHECK(fmi2SetReal(c, &vr_v, 1, &speed));
     CHECK(fmi2ExitInitializationMode(c));
-    double x;
-    if (fmi2GetReal(c, &vr_unknown, 1, &x) != fmi2Error) FAIL("unknown VR accepted");
+
+    double x = 0.0, nan = NAN;
+    REFUSE("unknown-value-reference", fmi2GetReal(c, &vr_unknown, 1, &x));
+    REFUSE("null-value-array", fmi2GetReal(c, &vr_psi, 1, NULL));
+    REFUSE("null-reference-array", fmi2SetReal(c, NULL, 1, &speed));
+    REFUSE("nan-speed", fmi2SetReal(c, &vr_v, 1, &nan));
 
     long n = lround(duration / h), half = n / 2;
     double t = 0.0, psi = 0.0, lo = INFINITY, hi = -INFINITY;
     fmi2FMUstate state = NULL;
-    double replay[64];
+    double *trajectory = calloc((size_t)n, sizeof *trajectory);
+    if (!trajectory) FAIL("out of memory");
     for (long k = 0; k < n; k++) {
         if (k == half) CHECK(fmi2GetFMUstate(c, &state));
         CHECK(fmi2DoStep(c, t, h, fmi2True));
         t = (k + 1) * h;
         CHECK(fmi2GetReal(c, &vr_psi, 1, &psi));
-        if (k >= half && k < half + 64) replay[k - half] = psi;
+        trajectory[k] = psi;
+        print_bits("psi", k + 1, psi);
         if (t > duration / 2) { if (psi < lo) lo = psi; if (psi > hi) hi = psi; }
     }
     double psi_final = psi;
-    /* Serialize the mid-run state, restore it and replay: bit-identical. */
+    /* Serialize the mid-run state, restore it and replay the second half: bit-identical. */
     size_t size = 0;
     CHECK(fmi2SerializedFMUstateSize(c, state, &size));
     fmi2Byte *buf = malloc(size);
+    if (!buf) FAIL("out of memory");
     CHECK(fmi2SerializeFMUstate(c, state, buf, size));
     fmi2FMUstate restored = NULL;
     CHECK(fmi2DeSerializeFMUstate(c, buf, size, &restored));
     CHECK(fmi2SetFMUstate(c, restored));
     t = half * h;
-    for (long k = half; k < half + 64 && k < n; k++) {
+    for (long k = half; k < n; k++) {
         CHECK(fmi2DoStep(c, t, h, fmi2True));
         t = (k + 1) * h;
         CHECK(fmi2GetReal(c, &vr_psi, 1, &psi));
-        if (memcmp(&psi, &replay[k - half], sizeof psi) != 0) FAIL("replay differs at step %ld", k);
+        if (memcmp(&psi, &trajectory[k], sizeof psi) != 0) FAIL("replay differs at step %ld", k + 1);
     }
+    printf("replayed %ld\n", n - half);
     buf[size / 2] ^= 0x20;
     fmi2FMUstate bad = NULL;
-    if (fmi2DeSerializeFMUstate(c, buf, size, &bad) != fmi2Error || bad != NULL) FAIL("corrupted state accepted");
+    REFUSE("corrupted-state", fmi2DeSerializeFMUstate(c, buf, size, &bad));
+    if (bad != NULL) FAIL("a corrupted state gave a state");
     CHECK(fmi2FreeFMUstate(c, &state));
     CHECK(fmi2FreeFMUstate(c, &restored));
     free(buf);
+    free(trajectory);
     fmi2Real last = -1;
     CHECK(fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &last));
     CHECK(fmi2Terminate(c));
     fmi2FreeInstance(c);
-    dlclose(lib);
+    close_library(lib);
     printf("psi_final %.17g\namplitude %.17g\nOK\n", psi_final, 0.5 * (hi - lo));
     return 0;
 }

@@ -24,9 +24,9 @@ use super::types::*;
 use super::variables::{
     self, Binding, Causality, InputId, OutputId, VarType, Variability, Variable,
 };
-use crate::model::Inputs;
-use crate::params::{ParamError, Parameters};
-use crate::simulation::{Outputs, Simulation, StepFailure};
+use shimmy_core::model::Inputs;
+use shimmy_core::params::{ParamError, Parameters};
+use shimmy_core::simulation::{Outputs, Simulation, StepFailure};
 use std::path::PathBuf;
 
 /// Work budget of one `fmi2DoStep`, in right-hand-side evaluations: the least any step
@@ -512,7 +512,7 @@ impl Instance {
             ))
         };
         if let Binding::Param(spec) = v.binding {
-            return match crate::params::check_value(spec, value) {
+            return match shimmy_core::params::check_value(spec, value) {
                 Ok(()) => Ok(()),
                 Err(ParamError::NotInteger { .. }) => bad(" (an integer code)".into()),
                 Err(_) => bad(String::new()),

@@ -1,15 +1,15 @@
 //! The one table of FMU variables.
 //!
 //! Inputs and outputs are listed here; every parameter comes from
-//! [`crate::params::PARAMETERS`] (name, unit, range, fixed/tunable, type, accessors), so a
+//! [`shimmy_core::params::PARAMETERS`] (name, unit, range, fixed/tunable, type, accessors), so a
 //! parameter added to the physics core appears in the FMU, its `modelDescription.xml` and
 //! its documentation without further edits.
 //!
 //! Value references: inputs 0–1, outputs 2–10, parameters 100 + their index in
 //! `PARAMETERS`. They are unique across all types.
 
-use crate::params::{ParamSpec, ParamType, Range, Tunability, PARAMETERS, PARAMETER_COUNT};
-use crate::simulation::Outputs;
+use shimmy_core::params::{ParamSpec, ParamType, Range, Tunability, PARAMETERS, PARAMETER_COUNT};
+use shimmy_core::simulation::Outputs;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
@@ -153,7 +153,7 @@ pub struct Variable {
 /// shows shimmy developing from the 1° initial disturbance.
 pub const DEFAULT_SPEED: f64 = 30.0;
 /// Default vertical load on the wheel (N).
-pub const DEFAULT_LOAD: f64 = crate::time_history::DEFAULT_LOAD;
+pub const DEFAULT_LOAD: f64 = shimmy_core::time_history::DEFAULT_LOAD;
 
 pub const FIRST_OUTPUT_VR: u32 = 2;
 pub const FIRST_PARAM_VR: u32 = 100;

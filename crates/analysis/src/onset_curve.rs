@@ -11,9 +11,9 @@
 
 use super::continuation::{correct_fixed, follow, Curve, Settings};
 use super::{check_speed_range, AnalysisError};
-use crate::onset::{count_unstable, linearise, onset, Criticality};
-use crate::params::{find_param, ParamType, Parameters};
 use nalgebra::{Complex, DMatrix, DVector};
+use shimmy_core::onset::{count_unstable, linearise, onset, Criticality};
+use shimmy_core::params::{find_param, ParamType, Parameters};
 
 type C64 = Complex<f64>;
 

@@ -5,9 +5,9 @@ use super::continuation::{correct_fixed, correct_fixed_last, follow, CurvePoint,
 use super::harmonic::{floquet_multipliers, FourierOrbit, HarmonicBalance};
 use super::shooting::{orbit_amplitudes, Shooting};
 use super::{check_speed_range, AnalysisError};
-use crate::onset::{count_unstable, hopf_points, linearise, Criticality, HopfPoint};
-use crate::params::{Parameters, TyreKind};
 use nalgebra::{Complex, DVector};
+use shimmy_core::onset::{count_unstable, hopf_points, linearise, Criticality, HopfPoint};
+use shimmy_core::params::{Parameters, TyreKind};
 use std::f64::consts::PI;
 
 type C64 = Complex<f64>;
@@ -554,7 +554,7 @@ pub fn cycle_at_speed(
     speed: f64,
     options: &Options,
 ) -> Result<OrbitPoint, AnalysisError> {
-    let h = crate::onset::onset(p, load, crate::onset::DEFAULT_SCAN)?
+    let h = shimmy_core::onset::onset(p, load, shimmy_core::onset::DEFAULT_SCAN)?
         .ok_or_else(|| AnalysisError::NoOnset("no shimmy onset in 1..150 m/s".into()))?;
     let range = if h.branch_side >= 0 {
         (0.5 * h.speed.min(speed), speed)

@@ -13,11 +13,11 @@
 
 use super::continuation::Curve;
 use super::AnalysisError;
-use crate::model::Inputs;
-use crate::params::Parameters;
-use crate::simulation::Simulation;
 use nalgebra::{Complex, DMatrix, DVector, Matrix3};
 use rayon::prelude::*;
+use shimmy_core::model::Inputs;
+use shimmy_core::params::Parameters;
+use shimmy_core::simulation::Simulation;
 
 /// Integrator tolerance for the orbit itself.
 pub const SHOOTING_TOLERANCE: f64 = 1e-11;

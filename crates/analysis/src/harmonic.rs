@@ -26,9 +26,9 @@
 
 use super::continuation::Curve;
 use super::AnalysisError;
-use crate::onset::{linearise, Linearisation};
-use crate::params::Parameters;
 use nalgebra::{Complex, DMatrix, DVector};
+use shimmy_core::onset::{linearise, Linearisation};
+use shimmy_core::params::Parameters;
 use std::f64::consts::PI;
 
 type C64 = Complex<f64>;
@@ -604,8 +604,8 @@ pub fn floquet_multipliers_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::onset::{onset, DEFAULT_SCAN};
-    use crate::params::TyreKind;
+    use shimmy_core::onset::{onset, DEFAULT_SCAN};
+    use shimmy_core::params::TyreKind;
 
     /// The equilibrium as a "periodic orbit" of any period T: at the Hopf speed the
     /// critical roots ±iω* of the characteristic equation (found by `onset`, from det Δ

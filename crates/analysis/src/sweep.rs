@@ -3,9 +3,9 @@
 //! hysteresis. The amplitude is half peak-to-peak of ψ (and y₁) over the settled tail.
 
 use super::{check_speed_range, AnalysisError};
-use crate::model::Inputs;
-use crate::params::Parameters;
-use crate::simulation::Simulation;
+use shimmy_core::model::Inputs;
+use shimmy_core::params::Parameters;
+use shimmy_core::simulation::Simulation;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Direction {

@@ -1,20 +1,21 @@
-//! FMI 2.0 Co-Simulation layer.
+//! The NoseGearShimmy FMU: the FMI 2.0 Co-Simulation layer, built as the `cdylib`
+//! importers load (`binaries/<platform>/NoseGearShimmy.*` in the `.fmu`).
 //!
 //! Organised like the FMI Reference FMUs: generic, table-driven glue and one small
 //! model binding.
 //!
 //! - [`types`]: the C types of `fmi2TypesPlatform.h` / `fmi2FunctionTypes.h`.
-//! - [`variables`]: the one table of FMU variables (built from [`crate::params::PARAMETERS`]);
+//! - [`variables`]: the one table of FMU variables (built from [`shimmy_core::params::PARAMETERS`]);
 //!   get/set dispatch, `modelDescription.xml` and the HTML documentation all read it.
 //! - [`model_description`]: `modelDescription.xml` generated from the table.
 //! - [`state_machine`]: which call is allowed in which state.
 //! - [`logging`]: messages through the importer's logger only.
-//! - [`instance`]: one FMU instance in safe Rust (the model binding to [`crate::Simulation`]).
+//! - [`instance`]: one FMU instance in safe Rust (the model binding to [`shimmy_core::Simulation`]).
 //! - [`fmu_state`]: FMU state snapshots and their versioned byte format.
 //! - [`api`]: the 34 exported `extern "C"` functions, each guarded against panics.
 //!
-//! This module holds no physics: it only calls the [`crate::Simulation`] and
-//! [`crate::params`] API.
+//! This crate holds no physics: it only calls the [`shimmy_core::Simulation`] and
+//! [`shimmy_core::params`] API.
 
 pub mod api;
 pub mod fmu_state;

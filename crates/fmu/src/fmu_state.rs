@@ -25,9 +25,9 @@
 use super::instance::{Core, InputValues};
 use super::state_machine::FmuState;
 use super::variables::fnv1a64;
-use crate::codec::{Reader, Writer};
-use crate::params::{check_value, Parameters, PARAMETERS};
-use crate::simulation::Simulation;
+use shimmy_core::codec::{Reader, Writer};
+use shimmy_core::params::{check_value, Parameters, PARAMETERS};
+use shimmy_core::simulation::Simulation;
 
 pub const MAGIC: &[u8; 4] = b"NGS1";
 pub const VERSION: u32 = 2;
@@ -102,7 +102,7 @@ pub fn decode(bytes: &[u8]) -> Result<Core, String> {
         return Err("checksum mismatch (corrupted)".into());
     }
     let mut r = Reader::new(payload);
-    let e = |d: crate::codec::DecodeError| d.0;
+    let e = |d: shimmy_core::codec::DecodeError| d.0;
     let state = FmuState::from_code(r.u8("state").map_err(e)?).ok_or("invalid state code")?;
     if state == FmuState::Fatal {
         // fmi2GetFMUstate is refused in Fatal: no state of this FMU holds it, and
@@ -214,7 +214,7 @@ mod tests {
         core.sim = Some(
             Simulation::new(
                 core.params.clone(),
-                crate::model::Inputs::constant(30.0, 9000.0),
+                shimmy_core::model::Inputs::constant(30.0, 9000.0),
                 0.0,
             )
             .unwrap(),

@@ -7,12 +7,12 @@ use super::output::{diagram_csv, diagram_panels, onset_csv, onset_panel};
 use super::plot::{save, LineStyle, Panel};
 use super::sweep::{speed_grid, sweep, SweepPoint, SweepSettings};
 use super::AnalysisError;
-use crate::model::Inputs;
-use crate::onset::{onset, HopfPoint, DEFAULT_SCAN};
-use crate::params::{Kinematics, Parameters, TyreKind};
-use crate::simulation::Simulation;
-use crate::time_history::{simulate, SpeedProfile, DEFAULT_LOAD};
 use rayon::prelude::*;
+use shimmy_core::model::Inputs;
+use shimmy_core::onset::{onset, HopfPoint, DEFAULT_SCAN};
+use shimmy_core::params::{Kinematics, Parameters, TyreKind};
+use shimmy_core::simulation::Simulation;
+use shimmy_core::time_history::{simulate, SpeedProfile, DEFAULT_LOAD};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -22,9 +22,9 @@ pub mod report;
 pub mod shooting;
 pub mod sweep;
 
-use crate::onset::OnsetError;
-use crate::params::ParamError;
-use crate::simulation::StepFailure;
+use shimmy_core::onset::OnsetError;
+use shimmy_core::params::ParamError;
+use shimmy_core::simulation::StepFailure;
 use std::fmt;
 
 #[derive(Debug, Clone, PartialEq)]

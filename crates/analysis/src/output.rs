@@ -174,7 +174,7 @@ pub fn diagram_panels(
                 let degenerate = d
                     .hopf
                     .iter()
-                    .all(|h| h.criticality == crate::onset::Criticality::Degenerate);
+                    .all(|h| h.criticality == shimmy_core::onset::Criticality::Degenerate);
                 let what = if degenerate {
                     " (degenerate: no limit cycle)"
                 } else {
@@ -251,7 +251,7 @@ pub fn pressure_axis(param: &str) -> Option<super::plot::TopAxis> {
 
 /// Axis label of a parameter: name and unit.
 pub fn param_label(name: &str) -> String {
-    match crate::params::find_param(name) {
+    match shimmy_core::params::find_param(name) {
         Some(s) if !s.unit.is_empty() => format!("{name} ({})", s.unit),
         _ => name.to_string(),
     }

@@ -404,7 +404,7 @@ pub fn model_description_xml() -> Result<String, String> {
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 10.0,
-            tolerance: crate::params::Parameters::default().tolerance,
+            tolerance: shimmy_core::params::Parameters::default().tolerance,
             step_size: 1e-3,
         },
         model_variables: ModelVariables {

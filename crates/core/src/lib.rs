@@ -1,0 +1,23 @@
+//! The nose-gear shimmy physics, free of FFI: what the FMU, the analysis and the command
+//! line all compute with.
+//!
+//! - [`params`], [`model`], [`tyre`]: the gear, its tyre models and their parameters.
+//! - [`integrator`], [`simulation`]: adaptive time integration with the tyre memory.
+//! - [`onset`]: the exact shimmy-onset (Hopf) speed from the linearised equations.
+//! - [`time_history`]: sampled runs, as `shimmy simulate` writes them.
+//! - [`codec`]: the little-endian byte format the simulation state serializes to.
+
+// Matrix and tableau code reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
+pub mod codec;
+pub mod integrator;
+pub mod model;
+pub mod onset;
+pub mod params;
+pub mod simulation;
+pub mod time_history;
+pub mod tyre;
+
+pub use params::{Kinematics, Parameters, TyreKind};
+pub use simulation::{Outputs, Simulation, StepFailure};
