@@ -2,8 +2,10 @@
 
 use super::{CliError, CliResult};
 use clap::Args;
+use nose_gear_shimmy::fmi::api::EXPORTED;
 use nose_gear_shimmy::fmi::MODEL_IDENTIFIER;
 use nose_gear_shimmy::packaging;
+use nose_gear_shimmy::packaging::library::GlibcVersion;
 use std::path::{Path, PathBuf};
 
 /// The workspace package that builds the FMU's library, and that library's file stem.
@@ -98,7 +100,7 @@ fn own_library(no_build: bool) -> Result<PathBuf, CliError> {
 
 fn host_platform() -> Option<&'static str> {
     match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", "x86_64") | ("linux", "aarch64") => Some("linux64"),
+        ("linux", "x86_64") => Some("linux64"),
         ("windows", "x86_64") => Some("win64"),
         ("macos", _) => Some("darwin64"),
         _ => None,
@@ -114,6 +116,11 @@ pub fn run(args: &FmuArgs) -> CliResult {
             ))
         })?;
         packaging::binary_entry(platform).map_err(CliError::Usage)?;
+        // Refused before anything is built or written.
+        let bytes = std::fs::read(path)
+            .map_err(|e| CliError::Failed(format!("cannot read {path}: {e}")))?;
+        packaging::library::inspect(Path::new(path), &bytes, platform, &EXPORTED)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
         binaries.push((platform.to_string(), PathBuf::from(path)));
     }
     let host = host_platform();
@@ -122,10 +129,27 @@ pub fn run(args: &FmuArgs) -> CliResult {
             binaries.push((h.to_string(), own_library(args.no_build)?));
         }
     }
-    packaging::write_fmu(&args.out, &binaries).map_err(CliError::Failed)?;
+    let libraries = packaging::write_fmu(&args.out, &binaries).map_err(CliError::Failed)?;
     println!("wrote {}", args.out.display());
     for name in packaging::entry_names(&args.out).map_err(CliError::Failed)? {
-        println!("  {name}");
+        let library = libraries
+            .iter()
+            .find(|l| packaging::binary_entry(l.platform).is_ok_and(|e| e == name));
+        match library {
+            Some(l) => println!("  {name}: {}", packaging::requirement(l)),
+            None => println!("  {name}"),
+        }
+    }
+    let portable = GlibcVersion(vec![2, 17]);
+    for l in &libraries {
+        if let Some(v) = l.newest_glibc.as_ref().filter(|v| **v > portable) {
+            eprintln!(
+                "note: binaries/{}/{MODEL_IDENTIFIER}.so needs glibc {v}, so it does not load on \
+                 older Linux (RHEL 8 has 2.28, Ubuntu 20.04 2.31); `bash fmu/build.sh` builds \
+                 the FMU with a linux64 binary for glibc {portable} and a win64 one",
+                l.platform
+            );
+        }
     }
     if args.no_check || host != Some("linux64") {
         return Ok(());

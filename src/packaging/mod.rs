@@ -1,7 +1,12 @@
 //! Packaging `NoseGearShimmy.fmu`: `modelDescription.xml`, the shared libraries under
-//! `binaries/<platform>/`, and `documentation/index.html`, zipped with the `zip` crate;
-//! and a loader that opens a packaged Linux library with `dlopen` and runs it through
-//! the C API (used by `shimmy fmu` to show the FMU working).
+//! `binaries/<platform>/` (each checked by [`library`] first), and
+//! `documentation/index.html`, zipped with the `zip` crate; and a loader that opens a
+//! packaged Linux library with `dlopen` and runs it through the C API (used by
+//! `shimmy fmu` to show the FMU working).
+
+pub mod library;
+
+use library::LibraryInfo;
 
 use shimmy_fmu::model_description::model_description_xml;
 use shimmy_fmu::variables::{self, Causality, VarType};
@@ -41,28 +46,36 @@ pub fn check_entry_name(name: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Writes the FMU to `out` with the given (platform, library path) binaries.
-pub fn write_fmu(out: &Path, binaries: &[(String, PathBuf)]) -> Result<(), String> {
+/// Writes the FMU to `out` with the given (platform, library path) binaries, each
+/// checked to be a shared library for its platform that exports every FMI function.
+/// Nothing is written unless every binary passes. Returns what each binary needs.
+pub fn write_fmu(out: &Path, binaries: &[(String, PathBuf)]) -> Result<Vec<LibraryInfo>, String> {
     if binaries.is_empty() {
         return Err("no binary to package".into());
+    }
+    let mut libraries: Vec<(String, Vec<u8>)> = Vec::new();
+    let mut infos = Vec::new();
+    for (platform, path) in binaries {
+        let name = binary_entry(platform)?;
+        if libraries.iter().any(|(n, _)| *n == name) {
+            return Err(format!("platform '{platform}' given twice"));
+        }
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let info = library::inspect(path, &bytes, platform, &shimmy_fmu::api::EXPORTED)
+            .map_err(|e| e.to_string())?;
+        infos.push(info);
+        libraries.push((name, bytes));
     }
     let xml = model_description_xml()?;
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes()),
         (
             "documentation/index.html".into(),
-            documentation_html().into_bytes(),
+            documentation_html(&infos).into_bytes(),
         ),
     ];
-    for (platform, path) in binaries {
-        let name = binary_entry(platform)?;
-        if entries.iter().any(|(n, _)| *n == name) {
-            return Err(format!("platform '{platform}' given twice"));
-        }
-        let bytes =
-            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        entries.push((name, bytes));
-    }
+    entries.extend(libraries);
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
@@ -82,7 +95,7 @@ pub fn write_fmu(out: &Path, binaries: &[(String, PathBuf)]) -> Result<(), Strin
     }
     zip.finish().map_err(zerr)?;
     std::fs::rename(&tmp, out).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    Ok(())
+    Ok(infos)
 }
 
 /// Reads one entry of a zip file.
@@ -121,8 +134,58 @@ fn number(v: f64) -> String {
     }
 }
 
-/// `documentation/index.html`, generated from the same variable table.
-pub fn documentation_html() -> String {
+/// Where a packaged binary loads, in one phrase, from what its headers say it needs.
+pub fn requirement(info: &LibraryInfo) -> String {
+    match info.platform {
+        "linux64" | "linux32" => match &info.newest_glibc {
+            Some(v) => format!("{} Linux with glibc {v} or later", info.machine),
+            None => format!("{} Linux (no versioned glibc symbol)", info.machine),
+        },
+        "win64" | "win32" => {
+            // The standard library of Rust's *-pc-windows-gnu targets draws random numbers
+            // from ProcessPrng (bcryptprimitives.dll, Windows 10) and waits on addresses
+            // (api-ms-win-core-synch, Windows 8); the *-win7-windows-gnu targets use neither.
+            let newer = info.imported_dlls.iter().any(|d| {
+                let d = d.to_ascii_lowercase();
+                d == "bcryptprimitives.dll" || d.starts_with("api-ms-win-")
+            });
+            format!(
+                "{} Windows {} or later; imports only {}",
+                info.machine,
+                if newer { "10" } else { "7" },
+                info.imported_dlls.join(", ")
+            )
+        }
+        _ => format!("{} macOS", info.machine),
+    }
+}
+
+fn platforms_html(platforms: &[LibraryInfo]) -> String {
+    let mut rows = String::new();
+    for info in platforms {
+        let entry = binary_entry(info.platform).unwrap_or_default();
+        let tested = match info.platform {
+            "linux64" => "run by the project's tests: FMPy, a C master, valgrind memcheck",
+            "win64" => "run by the project's tests under Wine 8.0 (a C master through LoadLibrary), not on a Windows machine",
+            _ => "built, not run by the project's tests",
+        };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td></tr>\n",
+            html_escape(&entry),
+            html_escape(&requirement(info)),
+            tested
+        ));
+    }
+    format!(
+        "<table><tr><th>binary</th><th>loads on</th><th>how it was tested</th></tr>\n{rows}</table>\n\
+         <p>ψ and every other output are the same to the last bit on each platform for the same inputs and \
+         communication steps (compared by the project's tests).</p>"
+    )
+}
+
+/// `documentation/index.html`, generated from the same variable table; `platforms` are
+/// the binaries the FMU carries, as [`library::inspect`] read them.
+pub fn documentation_html(platforms: &[LibraryInfo]) -> String {
     let mut rows = String::new();
     for v in variables::all() {
         let start = match (v.start, v.var_type) {
@@ -164,6 +227,9 @@ pub fn documentation_html() -> String {
 </head><body>
 <h1>{id}: aircraft nose-landing-gear shimmy (FMI 2.0 Co-Simulation)</h1>
 <p>GUID <code>{guid}</code>. Inputs: forward speed <code>V</code> and vertical load <code>Fz</code>. Outputs: {outs}.</p>
+
+<h2>Platforms</h2>
+{platforms}
 
 <h2>Model</h2>
 <pre>
@@ -237,6 +303,7 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
             .collect::<Vec<_>>()
             .join(", "),
         rows = rows,
+        platforms = platforms_html(platforms),
     )
 }
 
