@@ -33,36 +33,40 @@ while [ $# -gt 0 ]; do
 done
 
 CROSS=${SHIMMY_CROSS_TARGET_DIR:-$PWD/target/cross}
+# Where Debian puts the win64 toolchain (overridable so that the tests can show what a
+# machine without it is told).
+DEBIAN_BIN=${SHIMMY_DEBIAN_BIN:-/usr/bin}
+RUST_SRC=${SHIMMY_DEBIAN_RUST_SRC:-/usr/lib/rustlib/src/rust/library}
 LINUX_TARGET=x86_64-unknown-linux-gnu
 GLIBC=2.17
 WINDOWS_TARGET=x86_64-win7-windows-gnu
 # The Debian toolchain for win64, kept apart from the rustup one used for everything else.
-DEBIAN_RUST=(env PATH=/usr/bin:/bin RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1
-    CARGO_TARGET_X86_64_WIN7_WINDOWS_GNU_LINKER=x86_64-w64-mingw32-gcc /usr/bin/cargo)
+DEBIAN_RUST=(env "PATH=$DEBIAN_BIN:/usr/bin:/bin" "RUSTC=$DEBIAN_BIN/rustc" RUSTC_BOOTSTRAP=1
+    "CARGO_TARGET_X86_64_WIN7_WINDOWS_GNU_LINKER=$DEBIAN_BIN/x86_64-w64-mingw32-gcc" "$DEBIAN_BIN/cargo")
 
 say() { printf '==> fmu/build.sh: %s\n' "$*"; }
 fail() { printf 'fmu/build.sh: %s\n' "$*" >&2; exit 1; }
 
 # --- what the win64 route needs: a file each, and the Debian package that has it ---
 missing=()
-[ -x /usr/bin/x86_64-w64-mingw32-gcc ] || missing+=(gcc-mingw-w64-x86-64)
-[ -x /usr/bin/rustc ] && /usr/bin/rustc --print target-list 2>/dev/null | grep -qx "$WINDOWS_TARGET" \
+[ -x "$DEBIAN_BIN/x86_64-w64-mingw32-gcc" ] || missing+=(gcc-mingw-w64-x86-64)
+[ -x "$DEBIAN_BIN/rustc" ] && "$DEBIAN_BIN/rustc" --print target-list 2>/dev/null | grep -qx "$WINDOWS_TARGET" \
     || missing+=(rustc-web)
-[ -x /usr/bin/cargo ] || missing+=(cargo-web)
-[ -d /usr/lib/rustlib/src/rust/library/std ] || missing+=(rust-web-src)
+[ -x "$DEBIAN_BIN/cargo" ] || missing+=(cargo-web)
+[ -d "$RUST_SRC/std" ] || missing+=(rust-web-src)
 if [ ${#missing[@]} -gt 0 ]; then
     if [ "$INSTALL" = 1 ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
         say "installing Debian packages ${missing[*]}"
         apt-get update -qq
         DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
     else
-        fail "the win64 build needs Debian's ${missing[*]}: install with apt-get install ${missing[*]}"
+        fail "the win64 build needs Debian's ${missing[*]}: install them with apt-get install ${missing[*]}"
     fi
 fi
-rustc_version=$(/usr/bin/rustc --version | cut -d' ' -f2)
+rustc_version=$("$DEBIAN_BIN/rustc" --version | cut -d' ' -f2)
 src_version=$(dpkg-query -W -f='${Version}' rust-web-src 2>/dev/null | cut -d+ -f1 || true)
 if [ -n "$src_version" ] && [ "$src_version" != "$rustc_version" ]; then
-    fail "/usr/bin/rustc is $rustc_version but rust-web-src is $src_version: install matching rustc-web and rust-web-src"
+    fail "$DEBIAN_BIN/rustc is $rustc_version but rust-web-src is $src_version: install matching rustc-web and rust-web-src"
 fi
 
 # --- what the linux64 route needs: cargo-zigbuild and zig, pinned, in .venv ---
@@ -79,7 +83,7 @@ PATH="$PWD/.venv/bin:$PATH" CARGO_PROFILE_RELEASE_STRIP=symbols \
     cargo zigbuild --quiet --release -p shimmy-fmu --lib --target "$LINUX_TARGET.$GLIBC" --target-dir "$CROSS"
 LINUX_LIB=$CROSS/$LINUX_TARGET/release/libshimmy_fmu.so
 
-say "win64: /usr/bin/cargo build --target $WINDOWS_TARGET -Zbuild-std (rustc $rustc_version, mingw-w64)"
+say "win64: $DEBIAN_BIN/cargo build --target $WINDOWS_TARGET -Zbuild-std (rustc $rustc_version, mingw-w64)"
 CARGO_PROFILE_RELEASE_STRIP=symbols \
     "${DEBIAN_RUST[@]}" build --quiet --release -p shimmy-fmu --lib --target "$WINDOWS_TARGET" \
     -Zbuild-std=std,panic_unwind --target-dir "$CROSS"

@@ -39,13 +39,17 @@ if [ ! -x .venv/bin/python ]; then
     .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 fi
 
-step "build (release): library, FMU, test binaries"
+FMU=${MEMCHECK_FMU:-fmu/NoseGearShimmy.fmu}
+step "build (release): test binaries; the FMU if $FMU is missing"
 cargo build --release --quiet
-cargo run --release --quiet -- fmu >/dev/null
-mapfile -t TESTS < <(cargo test --release --no-run --message-format=json 2>/dev/null |
+[ -f "$FMU" ] || cargo run --release --quiet -- fmu --out "$FMU" >/dev/null
+mapfile -t TESTS < <(cargo test --release --workspace --no-run --message-format=json 2>/dev/null |
     grep -o '"executable":"[^"]*"' | cut -d'"' -f4)
 exe() { printf '%s\n' "${TESTS[@]}" | grep "/$1-" | head -1; }
-LIB="$TARGET/release/libshimmy_fmu.so"
+# The library importers get: the FMU's own linux64 binary (the portable one when the FMU
+# was built by fmu/build.sh), not the one cargo left in target/.
+.venv/bin/python -m zipfile -e "$FMU" "$WORK/fmu"
+LIB="$WORK/fmu/binaries/linux64/NoseGearShimmy.so"
 GUID=$(grep -o 'guid="[^"]*"' modelDescription/modelDescription.xml | head -1 | cut -d'"' -f2)
 HEADERS=$(.venv/bin/python -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')
 CC=$(command -v cc || command -v gcc)
@@ -68,7 +72,6 @@ step "concurrency: 8 threads (shortened)"
 CONCURRENCY_CASES=8 CONCURRENCY_SECONDS=1 "${VG[@]}" "$(exe concurrency)" -q
 
 step "FMPy: simulate_fmu x2 tyre models + state round trip, $FMPY_RUNS run(s)"
-FMU=fmu/NoseGearShimmy.fmu
 PYTHONMALLOC=malloc valgrind --tool=memcheck --leak-check=full \
     --show-leak-kinds=definite,indirect --gen-suppressions=all --num-callers=40 \
     --log-file="$WORK/baseline.log" .venv/bin/python tests/memcheck/fmpy_run.py "$FMU" baseline

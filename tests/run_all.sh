@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Runs every check of the project from a clean clone: formatting, lints, the Rust
 # tests (fuzzing, soak, threads and determinism in bounded form), the documentation
-# build, the FMU build, the FMPy / C-master test suite and valgrind memcheck.
-# Creates its own Python environment in .venv (pinned versions); needs only the Rust
-# toolchain, a C compiler, python3 and valgrind.
+# build, the FMU build for linux64 and win64 (fmu/build.sh), the FMPy / C-master test
+# suite, the win64 binary under Wine, and valgrind memcheck.
+# Creates its own Python environment in .venv (pinned versions); needs the Rust
+# toolchain, a C compiler, python3 and valgrind, and installs the cross toolchains and
+# Wine from Debian's packages when run as root (fmu/build.sh and below say what).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -24,8 +26,25 @@ cargo clippy --release --workspace --all-targets -- -D warnings
 step "cargo doc"
 RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 
-step "build the FMU: cargo run --release -- fmu"
-cargo run --release --quiet -- fmu
+step "build the FMU for linux64 (glibc 2.17) and win64: bash fmu/build.sh"
+# The cross builds' target directory lives outside the clone, so that a warm machine
+# rebuilds only this project's crates and not the Windows standard library.
+export SHIMMY_CROSS_TARGET_DIR=${SHIMMY_CROSS_TARGET_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/nose-gear-shimmy/cross-target}
+bash fmu/build.sh
+# The native library too: the tests compare the packaged binaries with it.
+cargo build --release --quiet -p shimmy-fmu
+
+step "Wine, to run the win64 binary"
+if [ ! -x /usr/lib/wine/wine64 ]; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq wine64 wine >/dev/null
+    else
+        echo "tests/run_all.sh: the win64 tests need Debian's wine64: apt-get install wine64 wine" >&2
+        exit 1
+    fi
+fi
+/usr/lib/wine/wine64 --version
 
 step "cargo test --release"
 cargo test --release --workspace

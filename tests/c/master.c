@@ -143,7 +143,8 @@ int main(int argc, char **argv) {
     if (!trajectory) FAIL("out of memory");
     for (long k = 0; k < n; k++) {
         if (k == half) CHECK(fmi2GetFMUstate(c, &state));
-        CHECK(fmi2DoStep(c, t, h, fmi2True));
+        /* The grid as FMPy makes it: points k*h, steps their differences. */
+        CHECK(fmi2DoStep(c, t, (k + 1) * h - t, fmi2True));
         t = (k + 1) * h;
         CHECK(fmi2GetReal(c, &vr_psi, 1, &psi));
         trajectory[k] = psi;
@@ -162,7 +163,7 @@ int main(int argc, char **argv) {
     CHECK(fmi2SetFMUstate(c, restored));
     t = half * h;
     for (long k = half; k < n; k++) {
-        CHECK(fmi2DoStep(c, t, h, fmi2True));
+        CHECK(fmi2DoStep(c, t, (k + 1) * h - t, fmi2True));
         t = (k + 1) * h;
         CHECK(fmi2GetReal(c, &vr_psi, 1, &psi));
         if (memcmp(&psi, &trajectory[k], sizeof psi) != 0) FAIL("replay differs at step %ld", k + 1);

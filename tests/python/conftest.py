@@ -13,6 +13,7 @@ import zipfile
 
 import numpy as np
 import pytest
+import struct
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -123,3 +124,46 @@ class Slave:
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
+
+
+def fmpy_headers():
+    import fmpy
+
+    headers = os.path.join(os.path.dirname(fmpy.__file__), "c-code")
+    assert os.path.isfile(os.path.join(headers, "fmi2Functions.h"))
+    return headers
+
+
+def build_c_master(directory, cc):
+    """Compiles tests/c/master.c with `cc` (the system compiler, or
+    x86_64-w64-mingw32-gcc for Windows) against FMPy's official headers."""
+    windows = "mingw" in cc
+    exe = os.path.join(str(directory), "master.exe" if windows else "master")
+    src = os.path.join(ROOT, "tests", "c", "master.c")
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-I", fmpy_headers()]
+    libs = [] if windows else ["-D_POSIX_C_SOURCE=200809L", "-ldl", "-lm"]
+    if shutil.which(cc) is None:
+        pytest.fail(f"{cc} not found" + (": install Debian's gcc-mingw-w64-x86-64" if windows else ""))
+    subprocess.run([cc, *flags, src, "-o", exe, *libs], check=True)
+    return exe
+
+
+def parse_master(stdout):
+    """The C master's output: psi per step (from its IEEE-754 bits), refused calls with
+    their status and number of logged errors, and the scalar lines."""
+    run = {"psi": [], "refused": {}}
+    for line in stdout.replace("\r\n", "\n").splitlines():
+        words = line.split()
+        if not words:
+            continue
+        if words[0] == "psi":
+            run["psi"].append(struct.unpack("<d", bytes.fromhex(words[2])[::-1])[0])
+        elif words[0] == "refused" and words[1] != "wrong-guid":
+            run["refused"][words[1]] = (int(words[2]), int(words[3]))
+        elif words[0] in ("symbols", "replayed"):
+            run[words[0]] = int(words[1])
+        elif words[0] in ("psi_final", "amplitude"):
+            run[words[0]] = float(words[1])
+    run["psi"] = np.array(run["psi"])
+    run["ok"] = stdout.strip().endswith("OK")
+    return run
