@@ -83,10 +83,11 @@ fn benches(c: &mut Criterion) {
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
             println!(
-                "{tyre}, {method:?}: 10 s at 30 m/s in {:.2} ms = {:.0}x real time; {} rhs evaluations, {} steps ({} rejected), {} kinks located; max |dpsi| over 2 s {worst:.1e} rad",
+                "{tyre}, {method:?}: 10 s at 30 m/s in {:.2} ms = {:.0}x real time; {} rhs evaluations ({:.0} per simulated second), {} steps ({} rejected), {} kinks located; max |dpsi| over 2 s {worst:.1e} rad",
                 wall * 1e3,
                 SIMULATED / wall,
                 s.rhs_evaluations,
+                s.rhs_evaluations as f64 / SIMULATED,
                 s.accepted_steps,
                 s.rejected_steps,
                 s.kinks_located

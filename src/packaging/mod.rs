@@ -244,9 +244,12 @@ M_z = cMalpha Fz (alphaM/&pi;) sin(&pi; alpha/alphaM) for |alpha| &le; alphaM, e
 where the rear contact point follows the front one with a delay of 2a of rolled <i>distance</i> (not time), so the
 model stays defined when V varies or reaches 0. <code>vonSchlippeKinematics</code> = 1 uses the contact-point signs
 as published, 2 the kinematically consistent ones (points behind the swivel move as &minus;d&psi;).</p>
-<p>The integrator is an adaptive Dormand&ndash;Prince 8(5,3) with relative tolerance <code>tolerance</code>; every
-communication point and every kink of the Somieski load laws is hit exactly, so results do not depend on the
-communication step beyond that tolerance.</p>
+<p>The integrator is an adaptive Dormand&ndash;Prince 8(5,3) with relative tolerance <code>tolerance</code>, relative
+to the size of the state however small it is (a disturbance decaying below onset keeps its relative accuracy, so the
+cycle that grows from it past onset does not depend on how the steps fell); every communication point and every kink
+of the Somieski load laws is hit exactly, so results do not depend on the communication step beyond that tolerance:
+through a speed ramp across onset, 1, 10 and 50 ms steps agree within 10<sup>&minus;6</sup> rad at the default
+tolerance.</p>
 <p><b>Work budget per step.</b> Each <code>fmi2DoStep</code> may use at most max({budget_min}, {budget_rate:e} &times;
 communicationStepSize/s) right-hand-side evaluations. The default model needs about 15&nbsp;500 per simulated
 second, so no sensible step comes near it (a 1000 s step uses 0.02&nbsp;%). With extreme parameters (for example

@@ -47,6 +47,17 @@ impl Inputs {
     }
 
     /// Re-expresses the ramps about a new reference time (same functions of time).
+    /// Whether these inputs continue `other` (both referred to the same instant): every
+    /// value and rate equal to within a few rounding units.
+    pub fn continues(&self, other: &Inputs) -> bool {
+        let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs());
+        self.t_ref == other.t_ref
+            && close(self.speed, other.speed)
+            && close(self.speed_rate, other.speed_rate)
+            && close(self.load, other.load)
+            && close(self.load_rate, other.load_rate)
+    }
+
     pub fn rebased(&self, t: f64) -> Self {
         Inputs {
             t_ref: t,

@@ -16,8 +16,13 @@ use crate::params::{Parameters, TyreKind, PARAMETERS};
 use crate::tyre::{new_tyre, Regime, TyreModel};
 use std::fmt;
 
-/// Typical magnitudes of ψ, ψ̇ and y₁: absolute tolerance = tolerance × scale.
+/// Typical relative magnitudes of ψ, ψ̇ and y₁ in an oscillation: each component's
+/// allowed error is tolerance × scale × (the state's size in these units).
 const ERROR_SCALE: [f64; 3] = [1e-3, 3e-1, 3e-4];
+/// The smallest state size the error is measured against, in ERROR_SCALE units: far
+/// below any disturbance that matters, and large enough that the weights, squared, stay
+/// finite for any error a step that is not grossly wrong can have.
+const SMALLEST_MAGNITUDE: f64 = 1e-150;
 const INVERSE_ERROR_SCALE: [f64; 3] = [
     1.0 / ERROR_SCALE[0],
     1.0 / ERROR_SCALE[1],
@@ -284,6 +289,12 @@ impl Simulation {
 
     /// Sets speed and load, and their rates of change, from the current time on. A jump
     /// in value or rate is remembered by the tyre memory as a kink of the solution.
+    ///
+    /// A change within rounding of the inputs' own continuation is no jump: an importer
+    /// that evaluates a ramp V(tₙ) itself gets a value one rounding unit away from the
+    /// one this simulation advanced to at about one point in ten, and treating that as
+    /// a jump laid new delay breakpoints each time, whose short steps cost work and,
+    /// merged in the memory, accuracy. The importer's value is taken all the same.
     pub fn set_inputs(&mut self, speed: f64, speed_rate: f64, load: f64, load_rate: f64) {
         let new = Inputs {
             t_ref: self.t,
@@ -292,7 +303,8 @@ impl Simulation {
             load,
             load_rate,
         };
-        if new.to_bits() != self.inputs.rebased(self.t).to_bits() {
+        let continued = self.inputs.rebased(self.t);
+        if !new.continues(&continued) {
             self.k1 = None;
             let s = self.x[DISTANCE];
             self.tyre.note_discontinuity(&self.params, s);
@@ -408,10 +420,18 @@ impl Simulation {
         // One magnitude for the whole state: ψ, ψ̇ and y₁ pass through zero at different
         // instants of an oscillation, so a per-component relative error would demand
         // needless accuracy at each zero crossing.
+        //
+        // The error is relative to that magnitude however small it is, with no absolute
+        // floor. About straight running the equations are linear, and a disturbance
+        // below the onset speed decays to 1e-8 rad and far below (1e-20 rad for von
+        // Schlippe through a speed ramp) before the cycle grows out of it above onset:
+        // an absolute floor switched error control off there, the steps grew to the
+        // communication step, and the phase error the growing cycle inherited made the
+        // result depend on the communication step (1.6e-2 rad between 1 and 10 ms).
         let magnitude = (0..3)
             .map(|i| self.x[i].abs().max(r.x_new[i].abs()) / ERROR_SCALE[i])
             .fold(0.0, f64::max);
-        let inverse_tol = 1.0 / (self.params.tolerance * (1.0 + magnitude));
+        let inverse_tol = 1.0 / (self.params.tolerance * magnitude.max(SMALLEST_MAGNITUDE));
         let weights = INVERSE_ERROR_SCALE.map(|w| w * inverse_tol);
         r.error_norm(&weights)
     }
@@ -874,18 +894,6 @@ impl Simulation {
             stats,
             options,
         })
-    }
-}
-
-impl Inputs {
-    fn to_bits(self) -> [u64; 5] {
-        [
-            self.t_ref.to_bits(),
-            self.speed.to_bits(),
-            self.speed_rate.to_bits(),
-            self.load.to_bits(),
-            self.load_rate.to_bits(),
-        ]
     }
 }
 
