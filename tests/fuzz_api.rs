@@ -282,6 +282,9 @@ enum Expect {
     /// Either accepted or refused (mutated state whose validity the model cannot judge,
     /// a communication point at the edge of the tolerance).
     Either,
+    /// Accepted, with a warning if the importer's tolerance had to be brought into range
+    /// (whether it is used depends on whether the parameter was set: tests/fmu_c_api.rs).
+    OkOrWarning,
 }
 
 struct World {
@@ -606,6 +609,7 @@ impl World {
             Expect::StepResult => status == fmi2OK || status == fmi2Discard,
             Expect::Discard => status == fmi2Discard,
             Expect::Either => status == fmi2OK || status == fmi2Error,
+            Expect::OkOrWarning => status == fmi2OK || status == fmi2Warning,
         };
         if !ok {
             let last = changed_target
@@ -805,10 +809,17 @@ impl World {
                         "fmi2SetupExperiment({target:?}, tol={tol_def}:{tol:e}, start={start:e}, stop={stop_def}:{stop:e}) -> {}",
                         status_text(st)
                     ));
-                    let args_ok =
-                        start.is_finite() && (stop_def == 0 || (stop.is_finite() && stop >= start));
-                    let e = gate(args_ok);
-                    if st == fmi2OK {
+                    let tol_ok = tol_def == 0 || (tol.is_finite() && tol > 0.0);
+                    let args_ok = tol_ok
+                        && start.is_finite()
+                        && (stop_def == 0 || (stop.is_finite() && stop >= start));
+                    // The integrator's range of the parameter 'tolerance'.
+                    let out_of_range = tol_def != 0 && !(1e-14..=1e-2).contains(&tol);
+                    let e = match gate(args_ok) {
+                        Expect::Ok if out_of_range => Expect::OkOrWarning,
+                        e => e,
+                    };
+                    if st == fmi2OK || st == fmi2Warning {
                         if let Some(k) = target {
                             let mm = &mut self.insts[k].m;
                             mm.start = start;

@@ -277,6 +277,13 @@ At V &lt; vMin the tyre damping moment uses vMin instead of V (it is singular at
 value is advanced along its ramp and the derivative is kept until set again.</li>
 </ul>
 
+<h2>Tolerance</h2>
+<p>A tolerance given to <code>fmi2SetupExperiment</code> (<code>toleranceDefined = fmi2True</code>) is the
+integrator's relative tolerance, unless the parameter <code>tolerance</code> was set explicitly (before or after
+that call), which then stays in force; a logEvents message says which one is used, and <code>fmi2GetReal</code> of
+<code>tolerance</code> returns it. A tolerance outside [1e-14, 1e-2] is brought to the nearest bound with
+<code>fmi2Warning</code>; a tolerance that is not a positive finite number is refused with <code>fmi2Error</code>.</p>
+
 <h2>Capabilities</h2>
 <p>Variable communication step size; input interpolation (order 1); output derivatives (order 1,
 <code>fmi2GetRealOutputDerivatives</code>); get/set and serialize FMU state (including the von Schlippe delay history);

@@ -4,11 +4,11 @@
  * Windows (LoadLibrary, run under Wine), so that the two platforms' binaries are driven
  * by identical calls and their outputs can be compared line by line.
  *
- * usage: master LIBRARY GUID TYREMODEL SPEED DURATION STEP
+ * usage: master LIBRARY GUID TYREMODEL SPEED DURATION STEP [TOLERANCE]
  *
  * It resolves every one of the 34 functions through the official typedefs, refuses a
  * wrong GUID, runs one co-simulation of DURATION s in steps of STEP s with the given
- * tyre model at SPEED m/s, takes the FMU state half-way, serializes, deserializes and
+ * tyre model at SPEED m/s (TOLERANCE, if given, through fmi2SetupExperiment), takes the FMU state half-way, serializes, deserializes and
  * restores it and replays from there (bit-identical), and sends bad inputs (NULL
  * arrays, NaN, an unknown value reference, a corrupted state).
  *
@@ -89,10 +89,12 @@ static int refused(const char *what, fmi2Status status, int logged_before) {
     if (name) found++; else fprintf(stderr, "missing symbol %s\n", #name);
 
 int main(int argc, char **argv) {
-    if (argc != 7) FAIL("usage: master LIBRARY GUID TYREMODEL SPEED DURATION STEP");
+    if (argc != 7 && argc != 8) FAIL("usage: master LIBRARY GUID TYREMODEL SPEED DURATION STEP [TOLERANCE]");
     const char *path = argv[1], *guid = argv[2];
     fmi2Integer tyre_model = atoi(argv[3]);
     double speed = atof(argv[4]), duration = atof(argv[5]), h = atof(argv[6]);
+    fmi2Boolean tolerance_defined = argc == 8 ? fmi2True : fmi2False;
+    double tolerance = argc == 8 ? atof(argv[7]) : 0.0;
     library_t lib = open_library(path);
     if (!lib) FAIL("cannot load %s: %s", path, library_error());
     int found = 0;
@@ -121,7 +123,7 @@ int main(int argc, char **argv) {
     fmi2Component c = fmi2Instantiate("master", fmi2CoSimulation, guid, "file:///tmp", &cb, fmi2False, fmi2False);
     if (!c) FAIL("fmi2Instantiate returned NULL");
     const fmi2ValueReference vr_v = 0, vr_psi = 2, vr_tyre = 100, vr_unknown = 4242;
-    CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, duration));
+    CHECK(fmi2SetupExperiment(c, tolerance_defined, tolerance, 0.0, fmi2True, duration));
     CHECK(fmi2EnterInitializationMode(c));
     fmi2Integer tyre = 0;
     CHECK(fmi2GetInteger(c, &vr_tyre, 1, &tyre));

@@ -5,8 +5,8 @@
 //! ```text
 //! offset  size  field
 //! 0       4     magic "NGS1"
-//! 4       4     format version (u32) = 2 (1 held 5-coefficient delay segments and
-//!               no integration method)
+//! 4       4     format version (u32) = 3 (2 had no tolerance flag; 1 held
+//!               5-coefficient delay segments and no integration method)
 //! 8       8     payload length in bytes (u64)
 //! 16      8     FNV-1a 64 checksum of the payload (u64)
 //! 24      n     payload
@@ -15,7 +15,8 @@
 //! Payload: state-machine state (u8); parameter count (u64) and every parameter of
 //! `PARAMETERS` (f64); speed, speed rate, load, load rate (f64); start time (f64); stop
 //! time flag (u8) and value (f64); current communication point and last successful time
-//! (f64); simulation flag (u8) and, if set, the simulation (`Simulation::write_state`:
+//! (f64); whether the parameter `tolerance` was set explicitly (u8); simulation flag
+//! (u8) and, if set, the simulation (`Simulation::write_state`:
 //! state, integrator step size, FSAL derivative, solver options incl. the integration
 //! method, tyre memory incl. the von Schlippe delay history of 8-coefficient segments).
 //!
@@ -30,7 +31,7 @@ use shimmy_core::params::{check_value, Parameters, PARAMETERS};
 use shimmy_core::simulation::Simulation;
 
 pub const MAGIC: &[u8; 4] = b"NGS1";
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 pub const HEADER_LEN: usize = 24;
 const FNV_SEED: u64 = 0xcbf2_9ce4_8422_2325;
 
@@ -58,6 +59,7 @@ pub fn encode(core: &Core) -> Vec<u8> {
     w.f64(core.stop_time.unwrap_or(0.0));
     w.f64(core.time);
     w.f64(core.last_successful_time);
+    w.bool(core.tolerance_explicit);
     w.bool(core.sim.is_some());
     if let Some(sim) = &core.sim {
         sim.write_state(&mut w);
@@ -86,7 +88,8 @@ pub fn decode(bytes: &[u8]) -> Result<Core, String> {
     let version = h.u32("version").map_err(|e| e.0)?;
     if version != VERSION {
         return Err(format!(
-            "format version {version} is not supported (this build reads {VERSION})"
+            "format version {version} is not supported (this build reads {VERSION}; a state \
+             serialized by another version of this FMU cannot be restored)"
         ));
     }
     let len = h.u64("length").map_err(|e| e.0)?;
@@ -150,6 +153,7 @@ pub fn decode(bytes: &[u8]) -> Result<Core, String> {
     {
         return Err("times are not finite".into());
     }
+    let tolerance_explicit = r.bool("tolerance flag").map_err(e)?;
     let has_sim = r.bool("simulation flag").map_err(e)?;
     let sim = if has_sim {
         Some(Simulation::read_state(&mut r).map_err(e)?)
@@ -197,6 +201,7 @@ pub fn decode(bytes: &[u8]) -> Result<Core, String> {
         time,
         last_successful_time,
         sim,
+        tolerance_explicit,
     })
 }
 

@@ -25,7 +25,10 @@ use super::variables::{
     self, Binding, Causality, InputId, OutputId, VarType, Variability, Variable,
 };
 use shimmy_core::model::Inputs;
-use shimmy_core::params::{ParamError, Parameters};
+use shimmy_core::params::{find_param, ParamError, Parameters};
+
+/// The parameter whose value the importer's tolerance (fmi2SetupExperiment) replaces.
+const TOLERANCE: &str = "tolerance";
 use shimmy_core::simulation::{Outputs, Simulation, StepFailure};
 use std::path::PathBuf;
 
@@ -130,6 +133,9 @@ pub struct Core {
     pub last_successful_time: f64,
     /// Exists from ExitInitializationMode on.
     pub sim: Option<Simulation>,
+    /// Whether the importer set the parameter `tolerance` itself: it then wins over the
+    /// tolerance of fmi2SetupExperiment, whichever of the two came first.
+    pub tolerance_explicit: bool,
 }
 
 impl Default for Core {
@@ -143,6 +149,7 @@ impl Default for Core {
             time: 0.0,
             last_successful_time: 0.0,
             sim: None,
+            tolerance_explicit: false,
         }
     }
 }
@@ -275,17 +282,46 @@ impl Instance {
                 );
             }
         }
-        if let Some(tol) = tolerance {
-            self.event(&format!(
-                "{F}: tolerance {tol} noted; the integrator uses the parameter 'tolerance' = {}",
+        // The importer's tolerance is the integrator's, unless the parameter was set;
+        // one outside the parameter's range is brought to its nearest bound.
+        let mut status = fmi2OK;
+        match tolerance {
+            Some(tol) if !(tol.is_finite() && tol > 0.0) => {
+                return self.error(
+                    F,
+                    &format!("tolerance {tol} must be a finite number > 0; nothing was changed"),
+                );
+            }
+            Some(tol) if !self.core.tolerance_explicit => {
+                let range = find_param(TOLERANCE).map(|p| p.range);
+                let used = range.map_or(tol, |r| tol.clamp(r.min, r.max));
+                self.core.params.tolerance = used;
+                if used == tol {
+                    self.event(&format!(
+                        "{F}: the integrator's relative tolerance is the importer's, {tol} (the parameter '{TOLERANCE}' now holds it)"
+                    ));
+                } else {
+                    status = fmi2Warning;
+                    self.log(
+                        fmi2Warning,
+                        &format!(
+                            "{F}: tolerance {tol} is outside the integrator's range {}; it uses {used} (the parameter '{TOLERANCE}' now holds it)",
+                            range.map_or(String::new(), |r| r.to_string())
+                        ),
+                    );
+                }
+            }
+            Some(tol) => self.event(&format!(
+                "{F}: tolerance {tol} not used: the parameter '{TOLERANCE}' = {} was set explicitly and stays in force",
                 self.core.params.tolerance
-            ));
+            )),
+            None => {}
         }
         self.core.start_time = start_time;
         self.core.time = start_time;
         self.core.last_successful_time = start_time;
         self.core.stop_time = stop_time;
-        fmi2OK
+        status
     }
 
     pub fn enter_initialization_mode(&mut self) -> fmi2Status {
@@ -539,6 +575,7 @@ impl Instance {
         let mut inputs = self.core.inputs;
         let mut params_changed = false;
         let mut inputs_changed = false;
+        let mut tolerance_set = false;
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = match self.lookup(function, vr, t) {
                 Ok(v) => v,
@@ -554,6 +591,7 @@ impl Instance {
                 Binding::Param(spec) => {
                     (spec.set)(&mut params, value);
                     params_changed = true;
+                    tolerance_set |= spec.name == TOLERANCE;
                 }
                 Binding::Input(id) => {
                     inputs.set(id, value);
@@ -585,6 +623,13 @@ impl Instance {
         }
         self.core.params = params;
         self.core.inputs = inputs;
+        if tolerance_set && !self.core.tolerance_explicit {
+            self.core.tolerance_explicit = true;
+            self.event(&format!(
+                "{function}: the parameter '{TOLERANCE}' = {} is in force (set explicitly; a tolerance given to fmi2SetupExperiment does not replace it)",
+                self.core.params.tolerance
+            ));
+        }
         fmi2OK
     }
 
