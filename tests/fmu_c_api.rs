@@ -107,7 +107,7 @@ fn instantiate_refuses_bad_arguments_and_logs_why() {
             uri.as_ptr(),
             &*cb,
             0,
-            0,
+            1,
         );
         assert!(!c.is_null());
         assert!(log.text().contains("only file: URIs"));

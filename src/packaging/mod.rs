@@ -290,6 +290,16 @@ that call), which then stays in force; a logEvents message says which one is use
 several independent instances per process and thread. No directional derivatives, no asynchronous steps.
 Log categories: logEvents, logStatusWarning, logStatusDiscard, logStatusError, logStatusFatal, logAll.</p>
 
+<h2>Logging</h2>
+<p>As FMI 2.0 defines it, the logger is called only for the categories that are switched on.
+<code>loggingOn</code> at <code>fmi2Instantiate</code> switches all of them, the status categories included: with
+<code>fmi2False</code> nothing is logged, not even errors, until <code>fmi2SetDebugLogging</code> switches categories
+on. <code>fmi2SetDebugLogging(fmi2True, n, names)</code> logs only the named categories;
+<code>fmi2SetDebugLogging(fmi2False, n, names)</code> switches the named ones off and leaves the others;
+<code>n = 0</code> or <code>logAll</code> applies to every category. An unknown name is refused with <code>fmi2Error</code>
+and changes nothing. A refused <code>fmi2Instantiate</code> is always logged (there is no instance whose logging could be
+switched on). With FMPy, <code>simulate_fmu(..., debug_logging=True)</code> shows the messages.</p>
+
 <h2>Use with FMPy</h2>
 <pre>
 from fmpy import simulate_fmu

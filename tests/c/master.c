@@ -16,6 +16,8 @@
  *   symbols 34
  *   psi K BITS            psi after step K, as the 16 hex digits of its IEEE-754 bits
  *   refused WHAT STATUS LOGGED   a bad input: the status it got, the errors it logged
+ *   other_messages N      messages of other categories than logStatusError (0: only
+ *                         errors were asked for)
  *   psi_final %.17g, amplitude %.17g, OK
  * Platform-dependent text (pointers, paths) is never printed on stdout.
  */
@@ -48,13 +50,13 @@ static void close_library(library_t lib) { dlclose(lib); }
 static const char *library_error(void) { return dlerror(); }
 #endif
 
-static int errors_logged = 0;
+static int errors_logged = 0, others_logged = 0;
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
     va_list ap;
     (void)env;
-    if (status >= fmi2Error) errors_logged++;
+    if (status >= fmi2Error) errors_logged++; else others_logged++;
     fprintf(stderr, "[%s] %d %s: ", name ? name : "?", (int)status, category ? category : "?");
     va_start(ap, message);
     vfprintf(stderr, message, ap);
@@ -122,6 +124,9 @@ int main(int argc, char **argv) {
     if (wrong || errors_logged - before != 1) FAIL("a wrong GUID must give NULL and one logged error");
     fmi2Component c = fmi2Instantiate("master", fmi2CoSimulation, guid, "file:///tmp", &cb, fmi2False, fmi2False);
     if (!c) FAIL("fmi2Instantiate returned NULL");
+    /* Errors only: loggingOn = fmi2False logs nothing, and a named category restricts. */
+    fmi2String errors_only[] = {"logStatusError"};
+    CHECK(fmi2SetDebugLogging(c, fmi2True, 1, errors_only));
     const fmi2ValueReference vr_v = 0, vr_psi = 2, vr_tyre = 100, vr_unknown = 4242;
     CHECK(fmi2SetupExperiment(c, tolerance_defined, tolerance, 0.0, fmi2True, duration));
     CHECK(fmi2EnterInitializationMode(c));
@@ -184,6 +189,7 @@ int main(int argc, char **argv) {
     CHECK(fmi2Terminate(c));
     fmi2FreeInstance(c);
     close_library(lib);
+    printf("other_messages %d\n", others_logged);
     printf("psi_final %.17g\namplitude %.17g\nOK\n", psi_final, 0.5 * (hi - lo));
     return 0;
 }

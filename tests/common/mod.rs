@@ -1,8 +1,11 @@
 //! Helpers for driving the exported FMI functions directly from Rust.
 #![allow(dead_code)]
 
+#[path = "../common/status_logging.rs"]
+mod status_logging;
 use nose_gear_shimmy::fmi::api::*;
 use nose_gear_shimmy::fmi::types::*;
+use status_logging::enable_status_logging;
 use std::ffi::{CStr, CString};
 use std::sync::Mutex;
 
@@ -94,6 +97,8 @@ impl Fmu {
             )
         };
         assert!(!c.is_null());
+        // loggingOn = fmi2False logs nothing; these tests read the status messages.
+        enable_status_logging(c);
         Fmu { c, log, _cb: cb }
     }
 

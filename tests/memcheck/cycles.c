@@ -59,6 +59,11 @@ static double run(void *lib, const char *guid, int cycles) {
                                           "file:///tmp/memcheck%20resources", &cb,
                                           fmi2False, cycle % 7 == 0);
         if (!c) FAIL("cycle %d: fmi2Instantiate returned NULL", cycle);
+        /* The refused calls below allocate and log their messages only when logged. */
+        if (cycle % 7 != 0) {
+            fmi2String errors[] = {"logStatusError"};
+            if (fmi2SetDebugLogging(c, fmi2True, 1, errors) != fmi2OK) FAIL("cycle %d: fmi2SetDebugLogging", cycle);
+        }
         for (int pass = 0; pass < (cycle % 10 == 0 ? 2 : 1); pass++) {
             double t = 0.0, in[2] = {20.0 + cycle % 60, 9000.0}, out[9], rate[2] = {-5.0, 100.0};
             EXPECT(fmi2OK, fmi2SetupExperiment(c, fmi2True, 1e-6, 0.0, fmi2False, 0.0));

@@ -27,6 +27,8 @@ def test_c_master_runs_the_fmu_through_the_official_typedefs(master, so_path, mo
                                    "nan-speed", "corrupted-state"}
     for what, (status, logged) in run["refused"].items():
         assert status == 3 and logged >= 1, what
+    # fmi2SetDebugLogging(fmi2True, {"logStatusError"}): nothing else was logged.
+    assert run["other_messages"] == 0
     # Same trajectory, to the last bit, as FMPy driving the same FMU.
     r = simulate_fmu(fmu, stop_time=duration, output_interval=step,
                      start_values={"V": speed, "tyreModel": tyre_model}, output=["psi"])

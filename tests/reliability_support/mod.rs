@@ -3,9 +3,12 @@
 //! wrappers over the exported functions.
 #![allow(dead_code)]
 
+#[path = "../common/status_logging.rs"]
+mod status_logging;
 use nose_gear_shimmy::fmi::api::*;
 use nose_gear_shimmy::fmi::instance::Instance;
 use nose_gear_shimmy::fmi::types::*;
+use status_logging::enable_status_logging;
 use std::ffi::{CStr, CString};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -180,6 +183,8 @@ impl Unit {
             )
         };
         assert!(!c.is_null(), "fmi2Instantiate returned NULL");
+        // loggingOn = fmi2False logs nothing; these tests read the status messages.
+        enable_status_logging(c);
         Unit { c, sink, _cb: cb }
     }
 

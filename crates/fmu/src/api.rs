@@ -860,6 +860,9 @@ mod tests {
                 0,
             );
             assert!(!c.is_null());
+            // Logging is off (loggingOn = fmi2False) until switched on.
+            assert_eq!(fmi2SetDebugLogging(c, 1, 0, std::ptr::null()), fmi2OK);
+            log.lock().unwrap().clear();
             let status = guarded(c, "fmi2Test", |_| panic!("boom"));
             assert_eq!(status, fmi2Fatal);
             let msgs = std::mem::take(&mut *log.lock().unwrap());

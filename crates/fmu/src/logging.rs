@@ -60,11 +60,21 @@ pub fn c_string(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).unwrap_or_default()
 }
 
-/// The importer's logger plus this instance's category switches.
+/// The importer's logger plus this instance's category switches, as FMI 2.0 defines
+/// them (section 2.1.5): the logger "should only be called for log categories that were
+/// enabled by a call to fmi2SetDebugLogging or via loggingOn = fmi2True in
+/// fmi2Instantiate".
 ///
-/// By default problems (warning, discard, error, fatal) are logged and `logEvents` is
-/// off; `loggingOn` at instantiation switches everything on. `fmi2SetDebugLogging`
-/// switches the named categories (all of them when none is named).
+/// - `loggingOn` at instantiation switches every category, the status ones included:
+///   with `fmi2False` nothing is logged, as after `fmi2SetDebugLogging(fmi2False, 0, …)`.
+/// - `fmi2SetDebugLogging(fmi2True, n > 0, names)` logs only the named categories (the
+///   standard: "only debug messages according to the categories argument").
+/// - `fmi2SetDebugLogging(fmi2False, n > 0, names)` switches the named ones off and
+///   leaves the others as they were.
+/// - `n = 0`, or `logAll` among the names, applies `loggingOn` to every category.
+///
+/// A refused `fmi2Instantiate` is logged whatever `loggingOn` says (`api.rs`): there is
+/// no instance whose logging the importer could switch on to learn why.
 pub struct Logger {
     callback: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
@@ -79,13 +89,11 @@ impl Logger {
         instance_name: &str,
         logging_on: bool,
     ) -> Self {
-        let mut enabled = [true; CATEGORIES.len()];
-        enabled[Category::Events as usize] = logging_on;
         Logger {
             callback,
             environment,
             instance_name: c_string(instance_name),
-            enabled,
+            enabled: [logging_on; CATEGORIES.len()],
         }
     }
 
@@ -113,17 +121,15 @@ impl Logger {
 
     /// Applies `fmi2SetDebugLogging`; unknown names are refused and nothing changes.
     pub fn set_debug_logging(&mut self, on: bool, names: &[&str]) -> Result<(), String> {
-        let mut next = self.enabled;
-        if names.is_empty() {
-            next = [on; CATEGORIES.len()];
-        }
+        let mut named = [false; CATEGORIES.len()];
+        let mut all = names.is_empty();
         for name in names {
             if *name == LOG_ALL.0 {
-                next = [on; CATEGORIES.len()];
+                all = true;
                 continue;
             }
             match CATEGORIES.iter().position(|(n, _)| n == name) {
-                Some(i) => next[i] = on,
+                Some(i) => named[i] = true,
                 None => {
                     let known: Vec<&str> = CATEGORIES
                         .iter()
@@ -137,7 +143,13 @@ impl Logger {
                 }
             }
         }
-        self.enabled = next;
+        self.enabled = if all {
+            [on; CATEGORIES.len()]
+        } else if on {
+            named
+        } else {
+            std::array::from_fn(|i| self.enabled[i] && !named[i])
+        };
         Ok(())
     }
 }
