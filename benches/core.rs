@@ -62,7 +62,38 @@ fn wall_times(p: &Parameters, reps: usize) -> (f64, f64) {
     (default / reps as f64, baseline / reps as f64)
 }
 
+/// Median over `reps` paired runs of (von Schlippe time / Somieski time) for the same
+/// 10 s, with the cost of a 1 ms step of each: the two tyre models alternate, so machine
+/// load affects both alike.
+fn tyre_cost_ratio(reps: usize) -> (f64, f64, f64) {
+    let somieski = Parameters::default();
+    let von_schlippe = Parameters {
+        tyre: TyreKind::VonSchlippe,
+        ..Parameters::default()
+    };
+    let time = |p: &Parameters| {
+        let t0 = Instant::now();
+        black_box(run(p, Method::DormandPrince853));
+        t0.elapsed().as_secs_f64()
+    };
+    let mut pairs: Vec<(f64, f64)> = (0..reps)
+        .map(|_| {
+            let s = time(&somieski);
+            (s, time(&von_schlippe))
+        })
+        .collect();
+    pairs.sort_by(|a, b| (a.1 / a.0).total_cmp(&(b.1 / b.0)));
+    let (s, v) = pairs[reps / 2];
+    (v / s, s / 10_000.0, v / 10_000.0)
+}
+
 fn benches(c: &mut Criterion) {
+    let (ratio, step_s, step_v) = tyre_cost_ratio(21);
+    println!(
+        "von Schlippe / Somieski, 1 ms step at 30 m/s (median of 21 paired runs): {ratio:.3} ({:.0} ns against {:.0} ns)",
+        step_v * 1e9,
+        step_s * 1e9
+    );
     for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
         let p = Parameters {
             tyre,

@@ -12,6 +12,7 @@ use crate::integrator::{
     eval_dense, eval_dense_slope, DenseCoefficients, DenseOutput, DENSE_TERMS,
 };
 use crate::params::{Parameters, TyreKind};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 const PSI: usize = 0;
 const Y1: usize = 2;
@@ -35,15 +36,24 @@ const MERGE_FRACTION: f64 = 1e-3;
 struct Segment {
     s: DenseCoefficients,
     y: DenseCoefficients,
+    /// Distance linear in θ (constant speed over the step): θ is then found by one
+    /// division. Worked out once here rather than in every lookup.
+    straight: bool,
 }
 
 impl Segment {
+    fn new(s: DenseCoefficients, y: DenseCoefficients) -> Self {
+        let curvature: f64 = s[2..].iter().map(|c| c.abs()).sum();
+        let straight = curvature <= 1e-14 * s[1].abs();
+        Segment { s, y, straight }
+    }
+
     fn line(s0: f64, s1: f64, y0: f64, y1: f64) -> Self {
         let mut s = [0.0; DENSE_TERMS];
         let mut y = [0.0; DENSE_TERMS];
         (s[0], s[1]) = (s0, s1 - s0);
         (y[0], y[1]) = (y0, y1 - y0);
-        Segment { s, y }
+        Segment::new(s, y)
     }
     fn start(&self) -> f64 {
         self.s[0]
@@ -58,20 +68,19 @@ impl Segment {
         self.y[0] + self.y[1]
     }
     fn value_at(&self, target: f64) -> f64 {
-        eval_dense(&self.y, solve_theta(&self.s, target))
+        eval_dense(&self.y, solve_theta(&self.s, self.straight, target))
     }
 }
 
 /// θ ∈ [0, 1] with s(θ) = target, for a non-decreasing step polynomial s(θ).
-fn solve_theta(s: &DenseCoefficients, target: f64) -> f64 {
+fn solve_theta(s: &DenseCoefficients, straight: bool, target: f64) -> f64 {
     let (s0, s1) = (s[0], s[0] + s[1]);
     if s1 <= s0 {
         // No travel over the segment: the latest position laid there counts.
         return 1.0;
     }
     let mut theta = ((target - s0) / (s1 - s0)).clamp(0.0, 1.0);
-    let curvature: f64 = s[2..].iter().map(|c| c.abs()).sum();
-    if curvature <= 1e-14 * s[1].abs() {
+    if straight {
         // Constant speed over the step: distance is linear in time.
         return theta;
     }
@@ -101,6 +110,36 @@ fn solve_theta(s: &DenseCoefficients, target: f64) -> f64 {
     theta
 }
 
+/// Where the last lookup found its segment, as an index into the live segments. The
+/// delayed point moves forward with the solution, so the next lookup almost always
+/// finds its segment there or in the next one: that check replaces a binary search,
+/// whose unpredictable branches cost more than the rest of a right-hand-side
+/// evaluation. A cache only: never compared, serialized or trusted (every hint is
+/// checked, and a wrong one falls back to the search, which gives the same segment).
+#[derive(Debug, Default)]
+struct Cursor(AtomicUsize);
+
+impl Cursor {
+    fn get(&self) -> usize {
+        self.0.load(Ordering::Relaxed)
+    }
+    fn set(&self, index: usize) {
+        self.0.store(index, Ordering::Relaxed)
+    }
+}
+
+impl Clone for Cursor {
+    fn clone(&self) -> Self {
+        Cursor(AtomicUsize::new(self.get()))
+    }
+}
+
+impl PartialEq for Cursor {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
 /// Front contact point position Y₁ against travelled distance, over the last 2a.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DelayHistory {
@@ -114,6 +153,7 @@ pub struct DelayHistory {
     /// Distances where the solution has derivative jumps still ahead.
     breakpoints: Vec<f64>,
     delay: f64,
+    cursor: Cursor,
 }
 
 impl DelayHistory {
@@ -154,7 +194,24 @@ impl DelayHistory {
         if target >= last.end() {
             return last.end_value();
         }
-        let idx = live.partition_point(|seg| seg.start() <= target);
+        // idx: how many live segments start at or before the target (the search's
+        // answer), found from the cursor when it is there or one segment on.
+        let starts_after = |i: usize| live.get(i).is_none_or(|seg| seg.start() > target);
+        let hint = self.cursor.get();
+        let search = || live.partition_point(|seg| seg.start() <= target);
+        let idx = match live.get(hint) {
+            Some(seg) if seg.start() <= target => {
+                if starts_after(hint + 1) {
+                    hint + 1
+                } else if starts_after(hint + 2) {
+                    hint + 2
+                } else {
+                    search()
+                }
+            }
+            _ => search(),
+        };
+        self.cursor.set(idx.saturating_sub(1));
         match idx.checked_sub(1).and_then(|i| live.get(i)) {
             Some(seg) if target >= seg.end() => seg.end_value(),
             Some(seg) => seg.value_at(target),
@@ -164,7 +221,7 @@ impl DelayHistory {
 
     /// Appends one accepted step and forgets what lies more than one delay behind.
     pub fn push_step(&mut self, s: DenseCoefficients, y: DenseCoefficients) {
-        let new = Segment { s, y };
+        let new = Segment::new(s, y);
         let merge_below = MERGE_FRACTION * self.delay;
         let live_len = self.len();
         match self.segments.last_mut() {
@@ -175,13 +232,17 @@ impl DelayHistory {
         }
         let now = self.segments.last().map_or(self.start, Segment::end);
         let keep_from = now - self.delay;
+        let mut forgotten = 0;
         while self.len() > 1 && self.segments[self.first].end() < keep_from {
             self.first += 1;
+            forgotten += 1;
         }
         if self.first > 64 && self.first * 2 > self.segments.len() {
             self.segments.drain(..self.first);
             self.first = 0;
         }
+        // The cursor indexes the live slice: keep it on the same segment.
+        self.cursor.set(self.cursor.get().saturating_sub(forgotten));
         let passed = now + 1e-12 * now.abs().max(1.0);
         if self.breakpoints.iter().any(|&b| b <= passed) {
             self.breakpoints.retain(|&b| b > passed);
@@ -227,10 +288,8 @@ impl DelayHistory {
         let n = r.len("history segments", 16 * DENSE_TERMS)?;
         let mut segments = Vec::with_capacity(n);
         for _ in 0..n {
-            segments.push(Segment {
-                s: r.f64s("segment distance")?,
-                y: r.f64s("segment position")?,
-            });
+            let s = r.f64s("segment distance")?;
+            segments.push(Segment::new(s, r.f64s("segment position")?));
         }
         let nb = r.len("history breakpoints", 8)?;
         if nb > MAX_PENDING_BREAKPOINTS + START_KINK_GENERATIONS {
@@ -256,6 +315,7 @@ impl DelayHistory {
             first: 0,
             breakpoints,
             delay,
+            cursor: Cursor::default(),
         })
     }
 }
@@ -405,6 +465,45 @@ mod tests {
         h.push_step(s, y);
         assert!((h.value_at(0.05) - 0.55).abs() < 1e-15);
         assert!((h.value_at(0.1) - 0.6).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_lookup_finds_the_segment_a_search_finds_whatever_the_cursor_says() {
+        // Steps of varied length, some of zero travel (the wheel stood still), and
+        // lookups in a scrambled order: each must equal the binary search's answer.
+        let mut h = DelayHistory::default();
+        h.reset(0.0, 0.0, 0.2);
+        let mut s0 = 0.0;
+        for k in 0..300 {
+            let ds = [0.003, 0.0, 0.011, 0.0007, 0.02][k % 5];
+            let (s, y) = linear_step(s0, ds, k as f64, 1.0);
+            h.push_step(s, y);
+            s0 += ds;
+        }
+        let searched = |target: f64| {
+            let fresh = h.clone();
+            fresh.cursor.set(fresh.len() + 7);
+            fresh.value_at(target)
+        };
+        let (lo, hi) = (s0 - 0.25, s0 + 0.01);
+        let mut state = 12345u64;
+        for i in 0..5000 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            // Mostly forward in small moves, as the integrator reads; sometimes a jump.
+            let target = if i % 7 == 0 {
+                lo + u * (hi - lo)
+            } else {
+                lo + (i as f64 / 5000.0) * (hi - lo)
+            };
+            assert_eq!(
+                h.value_at(target).to_bits(),
+                searched(target).to_bits(),
+                "{target}"
+            );
+        }
     }
 
     #[test]
