@@ -128,3 +128,33 @@ fn both_von_schlippe_sign_conventions_and_the_linear_structure_work() {
         }
     }
 }
+
+#[test]
+fn simulate_streams_its_samples_so_memory_does_not_grow_with_the_duration() {
+    // 1000 s of von Schlippe at 1 ms: a million rows (137 MB of CSV), which held in
+    // memory took 231 MB. Measured on this child alone, by wait4 (which reaps it).
+    #[allow(clippy::zombie_processes)]
+    let child = Command::new(env!("CARGO_BIN_EXE_shimmy"))
+        .args([
+            "simulate",
+            "--tyre",
+            "von-schlippe",
+            "--speed",
+            "30",
+            "--duration",
+            "1000",
+        ])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("shimmy runs");
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: rusage is plain data, filled in by the kernel for this child.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let reaped = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(reaped, pid);
+    assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
+    let peak_mb = usage.ru_maxrss as f64 / 1024.0;
+    eprintln!("shimmy simulate, 1000 s: peak RSS {peak_mb:.1} MB");
+    assert!(peak_mb < 20.0, "peak RSS {peak_mb:.1} MB");
+}

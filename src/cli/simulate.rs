@@ -1,7 +1,8 @@
 use super::{finite, CliError, CliResult, ModelArgs};
 use clap::Args;
-use nose_gear_shimmy::time_history::{simulate, SpeedProfile, DEFAULT_LOAD};
-use std::io::Write;
+use nose_gear_shimmy::params::Parameters;
+use nose_gear_shimmy::time_history::{simulate_each, RunError, SpeedProfile, DEFAULT_LOAD};
+use std::io::{BufWriter, Write};
 
 #[derive(Args)]
 pub struct SimulateArgs {
@@ -79,31 +80,72 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             )));
         }
     }
-    let samples = simulate(
-        &params,
+    // Each sample is written as it is computed, through a buffer: memory stays the same
+    // whatever the duration. Written to a temporary file first, so that a failed run
+    // leaves no half-written CSV behind.
+    let (mut out, partial): (Box<dyn Write>, Option<std::path::PathBuf>) = match &args.csv {
+        Some(path) => {
+            let partial = path.with_extension("csv.partial");
+            let file = std::fs::File::create(&partial)
+                .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
+            (
+                Box::new(BufWriter::with_capacity(1 << 16, file)),
+                Some(partial),
+            )
+        }
+        None => (
+            Box::new(BufWriter::with_capacity(1 << 16, std::io::stdout().lock())),
+            None,
+        ),
+    };
+    let written = write_csv(&mut *out, &params, profile, args).and_then(|()| {
+        out.flush()
+            .map_err(|e| CliError::Failed(format!("cannot write output: {e}")))
+    });
+    drop(out);
+    match (written, partial, &args.csv) {
+        (Ok(()), Some(partial), Some(path)) => std::fs::rename(&partial, path)
+            .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display()))),
+        (Err(e), Some(partial), _) => {
+            let _ = std::fs::remove_file(partial);
+            Err(e)
+        }
+        (result, _, _) => result,
+    }
+}
+
+fn write_csv(
+    out: &mut dyn Write,
+    params: &Parameters,
+    profile: SpeedProfile,
+    args: &SimulateArgs,
+) -> CliResult {
+    let io = |e: std::io::Error| format!("cannot write output: {e}");
+    let mut header = true;
+    simulate_each(
+        params,
         profile,
         args.load,
         args.duration,
         args.output_interval,
+        |s| {
+            // Written with the first sample: a run refused before it starts prints nothing.
+            if std::mem::take(&mut header) {
+                out.write_all(b"time,psi,psiDot,y,alpha,Fy,Mz\n")
+                    .map_err(io)?;
+            }
+            let o = &s.outputs;
+            writeln!(
+                out,
+                "{},{:e},{:e},{:e},{:e},{:e},{:e}",
+                s.time, o.psi, o.psi_dot, o.y, o.alpha, o.fy, o.mz
+            )
+            .map_err(io)
+        },
     )
     .map_err(|e| match e {
-        nose_gear_shimmy::time_history::RunError::Step(s) => CliError::Failed(s.to_string()),
+        RunError::Step(s) => CliError::Failed(s.to_string()),
+        RunError::Sink(m) => CliError::Failed(m),
         other => CliError::Usage(other.to_string()),
-    })?;
-    let mut out = String::with_capacity(samples.len() * 120);
-    out.push_str("time,psi,psiDot,y,alpha,Fy,Mz\n");
-    for s in &samples {
-        let o = &s.outputs;
-        out.push_str(&format!(
-            "{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-            s.time, o.psi, o.psi_dot, o.y, o.alpha, o.fy, o.mz
-        ));
-    }
-    match &args.csv {
-        Some(path) => std::fs::write(path, out)
-            .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display()))),
-        None => std::io::stdout()
-            .write_all(out.as_bytes())
-            .map_err(|e| CliError::Failed(format!("cannot write output: {e}"))),
-    }
+    })
 }

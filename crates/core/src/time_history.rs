@@ -23,6 +23,8 @@ pub enum RunError {
     Params(ParamError),
     Step(StepFailure),
     Invalid(String),
+    /// The consumer of the samples failed (a write error, say).
+    Sink(String),
 }
 
 impl std::fmt::Display for RunError {
@@ -30,7 +32,7 @@ impl std::fmt::Display for RunError {
         match self {
             RunError::Params(e) => e.fmt(f),
             RunError::Step(e) => e.fmt(f),
-            RunError::Invalid(m) => f.write_str(m),
+            RunError::Invalid(m) | RunError::Sink(m) => f.write_str(m),
         }
     }
 }
@@ -55,6 +57,25 @@ pub fn simulate(
     duration: f64,
     interval: f64,
 ) -> Result<Vec<Sample>, RunError> {
+    let mut samples = Vec::new();
+    simulate_each(params, speed, load, duration, interval, |s| {
+        samples.push(*s);
+        Ok(())
+    })?;
+    Ok(samples)
+}
+
+/// As [`simulate`], handing each sample to `sink` as soon as it is computed instead of
+/// keeping them: memory does not grow with the duration. A sink's error stops the run
+/// and is returned as [`RunError::Sink`].
+pub fn simulate_each(
+    params: &Parameters,
+    speed: SpeedProfile,
+    load: f64,
+    duration: f64,
+    interval: f64,
+    mut sink: impl FnMut(&Sample) -> Result<(), String>,
+) -> Result<(), RunError> {
     if !(duration.is_finite() && duration >= 0.0) {
         return Err(RunError::Invalid(format!(
             "duration must be >= 0 s, got {duration}"
@@ -97,18 +118,19 @@ pub fn simulate(
     };
     let mut sim = Simulation::new(params.clone(), inputs, 0.0).map_err(RunError::Params)?;
     let n = (duration / interval + 1e-9).floor() as usize;
-    let mut samples = Vec::with_capacity(n + 1);
-    samples.push(Sample {
+    sink(&Sample {
         time: 0.0,
         outputs: sim.outputs(),
-    });
+    })
+    .map_err(RunError::Sink)?;
     for k in 1..=n {
         let t = k as f64 * interval;
         sim.advance_to(t).map_err(RunError::Step)?;
-        samples.push(Sample {
+        sink(&Sample {
             time: t,
             outputs: sim.outputs(),
-        });
+        })
+        .map_err(RunError::Sink)?;
     }
-    Ok(samples)
+    Ok(())
 }
