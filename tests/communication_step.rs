@@ -56,13 +56,12 @@ fn fmu_ramp(tyre: i32, h: f64) -> Vec<f64> {
     out
 }
 
-/// The same ramp in one advance per grid point with the separately coded 5(4) pair at a
-/// tolerance 3000 times tighter: an independent reference.
-fn reference(tyre: TyreKind) -> Vec<f64> {
+/// The core on the ramp V = 10 + 3t from ψ0 = 1°, at the given tolerance.
+fn ramp_simulation(tyre: TyreKind, tolerance: f64) -> Simulation {
     let p = Parameters {
         tyre,
         psi0: psi0(),
-        tolerance: 1e-12,
+        tolerance,
         ..Parameters::default()
     };
     let inputs = Inputs {
@@ -72,7 +71,13 @@ fn reference(tyre: TyreKind) -> Vec<f64> {
         load: LOAD,
         load_rate: 0.0,
     };
-    let mut sim = Simulation::new(p, inputs, 0.0).unwrap();
+    Simulation::new(p, inputs, 0.0).unwrap()
+}
+
+/// The same ramp in one advance per grid point with the separately coded 5(4) pair at a
+/// tolerance 3000 times tighter: an independent reference.
+fn reference(tyre: TyreKind) -> Vec<f64> {
+    let mut sim = ramp_simulation(tyre, 1e-12);
     sim.set_solver_options(SolverOptions {
         method: Method::DormandPrince5,
         ..SolverOptions::default()
@@ -139,20 +144,7 @@ fn a_speed_ramp_through_onset_gives_the_same_psi_with_1_10_and_50_ms_steps() {
 /// speed is set at every step as an importer computes it (10 + 3tₙ), which differs from
 /// the value the simulation advanced to by a rounding unit at about one step in ten.
 fn core_ramp(tyre: TyreKind, own_value: bool) -> (Vec<f64>, u64) {
-    let p = Parameters {
-        tyre,
-        psi0: psi0(),
-        tolerance: 1e-13,
-        ..Parameters::default()
-    };
-    let inputs = Inputs {
-        t_ref: 0.0,
-        speed: V0,
-        speed_rate: RAMP,
-        load: LOAD,
-        load_rate: 0.0,
-    };
-    let mut sim = Simulation::new(p, inputs, 0.0).unwrap();
+    let mut sim = ramp_simulation(tyre, 1e-13);
     let h = 1e-4;
     let mut psi = Vec::new();
     let mut differed = 0;
