@@ -158,3 +158,75 @@ fn simulate_streams_its_samples_so_memory_does_not_grow_with_the_duration() {
     eprintln!("shimmy simulate, 1000 s: peak RSS {peak_mb:.1} MB");
     assert!(peak_mb < 20.0, "peak RSS {peak_mb:.1} MB");
 }
+
+#[test]
+fn simulate_plots_psi_fy_and_mz_with_the_speed_axis_when_it_ramps() {
+    let dir = std::env::temp_dir().join(format!("shimmy-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("ramp.png");
+    let svg_ramp = dir.join("ramp.svg");
+    let svg_constant = dir.join("constant.svg");
+    let csv = dir.join("ramp.csv");
+    let (code, _, err) = shimmy(&[
+        "simulate",
+        "--speed-ramp",
+        "10:40",
+        "--duration",
+        "3",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 20_000);
+    assert!(csv.is_file(), "the CSV is written as well");
+    for (path, speed) in [(&svg_ramp, "--speed-ramp"), (&svg_constant, "--speed")] {
+        let value = if speed == "--speed" { "30" } else { "10:40" };
+        let (code, _, err) = shimmy(&[
+            "simulate",
+            speed,
+            value,
+            "--duration",
+            "1",
+            "--tyre",
+            "von-schlippe",
+            "--plot",
+            path.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let ramp = std::fs::read_to_string(&svg_ramp).unwrap();
+    let constant = std::fs::read_to_string(&svg_constant).unwrap();
+    for text in [
+        "yaw angle",
+        "side force F_y",
+        "aligning moment M_z",
+        "von Schlippe",
+    ] {
+        assert!(ramp.contains(text) && constant.contains(text), "{text}");
+    }
+    assert!(ramp.contains("forward speed V"));
+    assert!(
+        !constant.contains("forward speed V"),
+        "no speed axis at constant speed"
+    );
+    // A file name the plotter cannot write is refused before anything is written.
+    let bad = dir.join("figure.pdf");
+    let csv_bad = dir.join("bad.csv");
+    let (code, _, err) = shimmy(&[
+        "simulate",
+        "--speed",
+        "30",
+        "--csv",
+        csv_bad.to_str().unwrap(),
+        "--plot",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("must end in .png or .svg"));
+    assert!(!bad.exists() && !csv_bad.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,5 +1,7 @@
 use super::{finite, CliError, CliResult, ModelArgs};
 use clap::Args;
+use nose_gear_shimmy::analysis::plot;
+use nose_gear_shimmy::analysis::time_plot::RunFigure;
 use nose_gear_shimmy::params::Parameters;
 use nose_gear_shimmy::time_history::{simulate_each, RunError, SpeedProfile, DEFAULT_LOAD};
 use std::io::{BufWriter, Write};
@@ -33,6 +35,10 @@ pub struct SimulateArgs {
     /// Write the CSV here instead of standard output.
     #[arg(long)]
     csv: Option<std::path::PathBuf>,
+    /// Also draw ψ(t), F_y(t) and M_z(t) (with the speed on a second axis when it
+    /// ramps) to this .png or .svg file.
+    #[arg(long)]
+    plot: Option<std::path::PathBuf>,
 }
 
 fn parse_ramp(text: &str) -> Result<SpeedProfile, CliError> {
@@ -80,6 +86,18 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             )));
         }
     }
+    if let Some(path) = &args.plot {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if !matches!(ext.as_deref(), Some("png" | "svg")) {
+            return Err(CliError::Usage(format!(
+                "--plot '{}' must end in .png or .svg",
+                path.display()
+            )));
+        }
+    }
     // Each sample is written as it is computed, through a buffer: memory stays the same
     // whatever the duration. Written to a temporary file first, so that a failed run
     // leaves no half-written CSV behind.
@@ -98,20 +116,44 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             None,
         ),
     };
-    let written = write_csv(&mut *out, &params, profile, args).and_then(|()| {
+    let mut figure = args.plot.as_ref().map(|_| {
+        let samples = (args.duration / args.output_interval + 1e-9)
+            .floor()
+            .max(0.0) as usize
+            + 1;
+        RunFigure::new(samples)
+    });
+    let written = write_csv(&mut *out, &params, profile, args, figure.as_mut()).and_then(|()| {
         out.flush()
             .map_err(|e| CliError::Failed(format!("cannot write output: {e}")))
     });
     drop(out);
     match (written, partial, &args.csv) {
         (Ok(()), Some(partial), Some(path)) => std::fs::rename(&partial, path)
-            .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display()))),
+            .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?,
         (Err(e), Some(partial), _) => {
             let _ = std::fs::remove_file(partial);
-            Err(e)
+            return Err(e);
         }
-        (result, _, _) => result,
+        (result, _, _) => result?,
     }
+    if let (Some(path), Some(figure)) = (&args.plot, figure) {
+        let speed = match profile {
+            SpeedProfile::Constant(v) => format!("V = {v} m/s"),
+            SpeedProfile::Ramp { from, to } => format!("V = {from} → {to} m/s"),
+        };
+        let title = format!("{} tyre, {speed}, F_z = {} N", params.tyre, args.load);
+        let ramp = match profile {
+            SpeedProfile::Ramp { from, to } if args.duration > 0.0 => {
+                Some((from, (to - from) / args.duration))
+            }
+            _ => None,
+        };
+        plot::save(path, None, &figure.panels(&title, ramp), 1100, 330)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+        eprintln!("plot written to {}", path.display());
+    }
+    Ok(())
 }
 
 fn write_csv(
@@ -119,6 +161,7 @@ fn write_csv(
     params: &Parameters,
     profile: SpeedProfile,
     args: &SimulateArgs,
+    mut figure: Option<&mut RunFigure>,
 ) -> CliResult {
     let io = |e: std::io::Error| format!("cannot write output: {e}");
     let mut header = true;
@@ -133,6 +176,9 @@ fn write_csv(
             if std::mem::take(&mut header) {
                 out.write_all(b"time,psi,psiDot,y,alpha,Fy,Mz\n")
                     .map_err(io)?;
+            }
+            if let Some(f) = figure.as_deref_mut() {
+                f.push(s);
             }
             let o = &s.outputs;
             writeln!(

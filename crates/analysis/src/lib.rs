@@ -11,6 +11,7 @@
 //! - [`sweep`]: quasi-static up- and down-sweeps of long simulations (the paper's way).
 //! - [`onset_curve`]: continuation of the Hopf condition in (parameter, V, ω).
 //! - [`plot`], [`report`]: figures (SVG/PNG) and the paper reproduced.
+//! - [`time_plot`]: the figure of one simulated run (`shimmy simulate --plot`).
 
 pub mod branch;
 pub mod continuation;
@@ -21,6 +22,7 @@ pub mod plot;
 pub mod report;
 pub mod shooting;
 pub mod sweep;
+pub mod time_plot;
 
 use shimmy_core::onset::OnsetError;
 use shimmy_core::params::ParamError;

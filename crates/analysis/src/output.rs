@@ -246,6 +246,7 @@ pub fn pressure_axis(param: &str) -> Option<super::plot::TopAxis> {
     (param == "cvs").then(|| super::plot::TopAxis {
         label: "tyre pressure P = c_vs / 0.9 (MPa)".into(),
         scale: 1.0 / 0.9e6,
+        offset: 0.0,
     })
 }
 

@@ -44,11 +44,12 @@ pub struct Series {
     pub color: usize,
 }
 
-/// A second x axis on top: value = x · scale.
+/// A second x axis on top: value = offset + x · scale.
 #[derive(Debug, Clone)]
 pub struct TopAxis {
     pub label: String,
     pub scale: f64,
+    pub offset: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -279,14 +280,14 @@ where
                 .map_err(err)?;
         }
         if let Some(top) = &panel.top_axis {
-            let (t0, t1) = (xr.0 * top.scale, xr.1 * top.scale);
+            let (t0, t1) = (top.offset + xr.0 * top.scale, top.offset + xr.1 * top.scale);
             let ticks = nice_ticks(t0.min(t1), t0.max(t1), 6);
             let style = (FONT, 16)
                 .into_font()
                 .color(&BLACK)
                 .pos(Pos::new(HPos::Center, VPos::Bottom));
             for t in ticks {
-                let x = t / top.scale;
+                let x = (t - top.offset) / top.scale;
                 let (px, py) = chart.backend_coord(&(x, yr.1));
                 root.draw(&PathElement::new(vec![(px, py), (px, py - 6)], BLACK))
                     .map_err(err)?;
