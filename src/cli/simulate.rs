@@ -2,6 +2,7 @@ use super::{finite, CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::analysis::plot;
 use nose_gear_shimmy::analysis::time_plot::RunFigure;
+use nose_gear_shimmy::csv_output::{RowWriter, HEADER};
 use nose_gear_shimmy::params::Parameters;
 use nose_gear_shimmy::time_history::{simulate_each, RunError, SpeedProfile, DEFAULT_LOAD};
 use std::io::{BufWriter, Write};
@@ -165,6 +166,7 @@ fn write_csv(
 ) -> CliResult {
     let io = |e: std::io::Error| format!("cannot write output: {e}");
     let mut header = true;
+    let mut rows = RowWriter::new();
     simulate_each(
         params,
         profile,
@@ -174,19 +176,12 @@ fn write_csv(
         |s| {
             // Written with the first sample: a run refused before it starts prints nothing.
             if std::mem::take(&mut header) {
-                out.write_all(b"time,psi,psiDot,y,alpha,Fy,Mz\n")
-                    .map_err(io)?;
+                out.write_all(HEADER).map_err(io)?;
             }
             if let Some(f) = figure.as_deref_mut() {
                 f.push(s);
             }
-            let o = &s.outputs;
-            writeln!(
-                out,
-                "{},{:e},{:e},{:e},{:e},{:e},{:e}",
-                s.time, o.psi, o.psi_dot, o.y, o.alpha, o.fy, o.mz
-            )
-            .map_err(io)
+            rows.write(out, s).map_err(io)
         },
     )
     .map_err(|e| match e {
