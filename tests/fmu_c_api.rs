@@ -479,3 +479,43 @@ fn input_derivatives_ramp_the_speed_within_a_step() {
     };
     assert!((d - 30.0).abs() < 1e-6, "{d}");
 }
+
+#[test]
+fn outputs_read_alone_or_with_a_parameter_are_the_same_bits() {
+    // Outputs alone take the direct path; with a parameter among them, the general one.
+    let f = Fmu::initialised(&[("V", 30.0)], &[]);
+    let mut t = 0.0;
+    f.run(&mut t, 1e-3, 250);
+    let outputs: Vec<u32> = ["psi", "psiDot", "y", "alpha", "Fy", "Mz", "Ms", "Md", "s"]
+        .iter()
+        .map(|n| vr_of(n))
+        .collect();
+    let mut alone = vec![0.0; outputs.len()];
+    let mut mixed_vrs = outputs.clone();
+    mixed_vrs.push(vr_of("sigma"));
+    let mut mixed = vec![0.0; mixed_vrs.len()];
+    unsafe {
+        assert_eq!(
+            fmi2GetReal(f.c, outputs.as_ptr(), outputs.len(), alone.as_mut_ptr()),
+            fmi2OK
+        );
+        assert_eq!(
+            fmi2GetReal(f.c, mixed_vrs.as_ptr(), mixed_vrs.len(), mixed.as_mut_ptr()),
+            fmi2OK
+        );
+    }
+    for (a, m) in alone.iter().zip(&mixed) {
+        assert_eq!(a.to_bits(), m.to_bits());
+    }
+    assert_eq!(mixed[outputs.len()], f.real(vr_of("sigma")));
+    // One at a time, too; and an unknown reference among outputs is still refused.
+    for (vr, a) in outputs.iter().zip(&alone) {
+        assert_eq!(f.real(*vr).to_bits(), a.to_bits());
+    }
+    let with_unknown = [vr_of("psi"), 4242];
+    let mut two = [0.0; 2];
+    assert_eq!(
+        unsafe { fmi2GetReal(f.c, with_unknown.as_ptr(), 2, two.as_mut_ptr()) },
+        fmi2Error
+    );
+}

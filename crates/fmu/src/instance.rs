@@ -421,6 +421,22 @@ impl Instance {
         if let Err(s) = self.check(Call::GetValues, function) {
             return s;
         }
+        // What an importer does after every step: read outputs. Every reference is then
+        // an output of type Real and indexes the outputs directly, without the general
+        // lookup below (which cost as many instructions again as the glue of a step).
+        // (A reference that is not an output leaves this path for the general one, which
+        // writes every value again: what was written here is then of no consequence.)
+        if let (VarType::Real, Some(sim)) = (t, &self.core.sim) {
+            let ordered = OutputId::in_order(&sim.outputs());
+            let all_outputs = out.iter_mut().zip(vrs).all(|(value, &vr)| {
+                variables::output_index(vr)
+                    .map(|i| *value = ordered[i])
+                    .is_some()
+            });
+            if all_outputs {
+                return fmi2OK;
+            }
+        }
         // First pass: every reference valid, before anything is computed or written.
         // The variables found are kept for the second pass (on the stack: no
         // allocation on this hot path) when there are few, as there usually are.

@@ -278,7 +278,8 @@ const fn output(
 }
 
 /// Inputs and outputs, in value-reference order.
-static SIGNALS: [Variable; 11] = [
+static SIGNALS: [Variable; 11] = SIGNALS_TABLE;
+const SIGNALS_TABLE: [Variable; 11] = [
     input(
         "V",
         0,
@@ -413,6 +414,39 @@ fn param_variable(index: usize, spec: &'static ParamSpec) -> Variable {
         output_dependencies: &[],
         initial_dependencies: &[],
         binding: Binding::Param(spec),
+    }
+}
+
+// lookup() and OUTPUT_OF_SIGNAL index the signals by value reference.
+const _: () = {
+    let mut i = 0;
+    while i < SIGNALS_TABLE.len() {
+        assert!(SIGNALS_TABLE[i].vr as usize == i);
+        i += 1;
+    }
+};
+
+/// For each signal's value reference, the index of the output it reads in
+/// [`OutputId::in_order`], or `u8::MAX` for an input.
+const OUTPUT_OF_SIGNAL: [u8; 11] = {
+    let mut table = [u8::MAX; 11];
+    let mut vr = 0;
+    while vr < table.len() {
+        if let Binding::Output(id) = SIGNALS_TABLE[vr].binding {
+            table[vr] = id as u8;
+        }
+        vr += 1;
+    }
+    table
+};
+
+/// Where output `vr` is in [`OutputId::in_order`], when `vr` is an output: the hot path
+/// of an importer reading its outputs after every step.
+#[inline]
+pub fn output_index(vr: u32) -> Option<usize> {
+    match OUTPUT_OF_SIGNAL.get(vr as usize) {
+        Some(&i) if i != u8::MAX => Some(i as usize),
+        _ => None,
     }
 }
 
