@@ -31,8 +31,10 @@ step "build the FMU for linux64 (glibc 2.17) and win64: bash fmu/build.sh"
 # rebuilds only this project's crates and not the Windows standard library.
 export SHIMMY_CROSS_TARGET_DIR=${SHIMMY_CROSS_TARGET_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/nose-gear-shimmy/cross-target}
 bash fmu/build.sh
-# The native library too: the tests compare the packaged binaries with it.
-cargo build --release --quiet -p shimmy-fmu
+# The native library too (target/release/libshimmy_fmu.so): the tests compare the
+# packaged binaries with it. Built with the whole workspace, whose features the packaging
+# step above already unified, so nothing is compiled twice.
+cargo build --release --quiet --workspace
 
 step "Wine, to run the win64 binary"
 if [ ! -x /usr/lib/wine/wine64 ]; then
