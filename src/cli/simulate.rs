@@ -4,7 +4,9 @@ use nose_gear_shimmy::analysis::plot;
 use nose_gear_shimmy::analysis::time_plot::RunFigure;
 use nose_gear_shimmy::csv_output::{RowWriter, HEADER};
 use nose_gear_shimmy::params::Parameters;
-use nose_gear_shimmy::time_history::{simulate_each, RunError, SpeedProfile, DEFAULT_LOAD};
+use nose_gear_shimmy::time_history::{
+    sample_count, simulate_each, RunError, SpeedProfile, DEFAULT_LOAD,
+};
 use std::io::{BufWriter, Write};
 
 #[derive(Args)]
@@ -117,13 +119,10 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             None,
         ),
     };
-    let mut figure = args.plot.as_ref().map(|_| {
-        let samples = (args.duration / args.output_interval + 1e-9)
-            .floor()
-            .max(0.0) as usize
-            + 1;
-        RunFigure::new(samples)
-    });
+    let mut figure = args
+        .plot
+        .as_ref()
+        .map(|_| RunFigure::new(sample_count(args.duration, args.output_interval)));
     let written = write_csv(&mut *out, &params, profile, args, figure.as_mut()).and_then(|()| {
         out.flush()
             .map_err(|e| CliError::Failed(format!("cannot write output: {e}")))
@@ -144,13 +143,8 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             SpeedProfile::Ramp { from, to } => format!("V = {from} → {to} m/s"),
         };
         let title = format!("{} tyre, {speed}, F_z = {} N", params.tyre, args.load);
-        let ramp = match profile {
-            SpeedProfile::Ramp { from, to } if args.duration > 0.0 => {
-                Some((from, (to - from) / args.duration))
-            }
-            _ => None,
-        };
-        plot::save(path, None, &figure.panels(&title, ramp), 1100, 330)
+        let speed_axis = Some(profile.start_and_rate(args.duration));
+        plot::save(path, None, &figure.panels(&title, speed_axis), 1100, 330)
             .map_err(|e| CliError::Failed(e.to_string()))?;
         eprintln!("plot written to {}", path.display());
     }

@@ -46,7 +46,6 @@ impl Inputs {
         (self.load + self.load_rate * (t - self.t_ref)).max(0.0)
     }
 
-    /// Re-expresses the ramps about a new reference time (same functions of time).
     /// Whether these inputs continue `other` (both referred to the same instant): every
     /// value and rate equal to within a few rounding units.
     pub fn continues(&self, other: &Inputs) -> bool {
@@ -58,6 +57,7 @@ impl Inputs {
             && close(self.load_rate, other.load_rate)
     }
 
+    /// Re-expresses the ramps about a new reference time (same functions of time).
     pub fn rebased(&self, t: f64) -> Self {
         Inputs {
             t_ref: t,

@@ -15,6 +15,28 @@ pub enum SpeedProfile {
     },
 }
 
+impl SpeedProfile {
+    /// The speed at t = 0 and its rate of change over a run of `duration` seconds.
+    pub fn start_and_rate(self, duration: f64) -> (f64, f64) {
+        match self {
+            SpeedProfile::Constant(v) => (v, 0.0),
+            SpeedProfile::Ramp { from, to } => {
+                let rate = if duration > 0.0 {
+                    (to - from) / duration
+                } else {
+                    0.0
+                };
+                (from, rate)
+            }
+        }
+    }
+}
+
+/// How many samples a run of `duration` seconds has at t = k·interval, t = 0 included.
+pub fn sample_count(duration: f64, interval: f64) -> usize {
+    (duration / interval + 1e-9).floor() as usize + 1
+}
+
 /// Default vertical load on the wheel (N).
 pub const DEFAULT_LOAD: f64 = 9000.0;
 
@@ -91,17 +113,7 @@ pub fn simulate_each(
             "vertical load must be >= 0 N, got {load}"
         )));
     }
-    let (v0, rate) = match speed {
-        SpeedProfile::Constant(v) => (v, 0.0),
-        SpeedProfile::Ramp { from, to } => {
-            let rate = if duration > 0.0 {
-                (to - from) / duration
-            } else {
-                0.0
-            };
-            (from, rate)
-        }
-    };
+    let (v0, rate) = speed.start_and_rate(duration);
     for v in [v0, v0 + rate * duration] {
         if !(v.is_finite() && v >= 0.0) {
             return Err(RunError::Invalid(format!(
@@ -117,7 +129,7 @@ pub fn simulate_each(
         load_rate: 0.0,
     };
     let mut sim = Simulation::new(params.clone(), inputs, 0.0).map_err(RunError::Params)?;
-    let n = (duration / interval + 1e-9).floor() as usize;
+    let n = sample_count(duration, interval) - 1;
     sink(&Sample {
         time: 0.0,
         outputs: sim.outputs(),

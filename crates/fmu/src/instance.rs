@@ -26,11 +26,11 @@ use super::variables::{
 };
 use shimmy_core::model::Inputs;
 use shimmy_core::params::{find_param, ParamError, Parameters};
+use shimmy_core::simulation::{Outputs, Simulation, StepFailure};
+use std::path::PathBuf;
 
 /// The parameter whose value the importer's tolerance (fmi2SetupExperiment) replaces.
 const TOLERANCE: &str = "tolerance";
-use shimmy_core::simulation::{Outputs, Simulation, StepFailure};
-use std::path::PathBuf;
 
 /// Work budget of one `fmi2DoStep`, in right-hand-side evaluations: the least any step
 /// gets. With extreme but admissible parameters (b2 = -1e12: finite-time blow-up;
@@ -425,8 +425,12 @@ impl Instance {
         // an output of type Real and indexes the outputs directly, without the general
         // lookup below (which cost as many instructions again as the glue of a step).
         // (A reference that is not an output leaves this path for the general one, which
-        // writes every value again: what was written here is then of no consequence.)
-        if let (VarType::Real, Some(sim)) = (t, &self.core.sim) {
+        // writes every value again, with the outputs computed here.)
+        let mut computed = None;
+        let reads_outputs = vrs
+            .first()
+            .is_some_and(|&vr| variables::output_index(vr).is_some());
+        if let (VarType::Real, Some(sim), true) = (t, &self.core.sim, reads_outputs) {
             let ordered = OutputId::in_order(&sim.outputs());
             let all_outputs = out.iter_mut().zip(vrs).all(|(value, &vr)| {
                 variables::output_index(vr)
@@ -436,6 +440,7 @@ impl Instance {
             if all_outputs {
                 return fmi2OK;
             }
+            computed = Some(ordered);
         }
         // First pass: every reference valid, before anything is computed or written.
         // The variables found are kept for the second pass (on the stack: no
@@ -454,15 +459,15 @@ impl Instance {
                 Err(s) => return s,
             }
         }
-        let outputs = match (&self.core.sim, need_outputs) {
-            (_, false) => Outputs::default(),
-            (Some(sim), true) => sim.outputs(),
-            (None, true) => match self.current_outputs(function) {
-                Ok(o) => o,
+        let outputs = match (computed, &self.core.sim, need_outputs) {
+            (Some(ordered), _, _) => ordered,
+            (None, _, false) => OutputId::in_order(&Outputs::default()),
+            (None, Some(sim), true) => OutputId::in_order(&sim.outputs()),
+            (None, None, true) => match self.current_outputs(function) {
+                Ok(o) => OutputId::in_order(&o),
                 Err(s) => return s,
             },
         };
-        let outputs = OutputId::in_order(&outputs);
         let params = self.params();
         for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {
             let found = match kept.get(i) {

@@ -428,8 +428,8 @@ const _: () = {
 
 /// For each signal's value reference, the index of the output it reads in
 /// [`OutputId::in_order`], or `u8::MAX` for an input.
-const OUTPUT_OF_SIGNAL: [u8; 11] = {
-    let mut table = [u8::MAX; 11];
+const OUTPUT_OF_SIGNAL: [u8; SIGNALS_TABLE.len()] = {
+    let mut table = [u8::MAX; SIGNALS_TABLE.len()];
     let mut vr = 0;
     while vr < table.len() {
         if let Binding::Output(id) = SIGNALS_TABLE[vr].binding {
