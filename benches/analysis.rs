@@ -91,16 +91,16 @@ fn main() {
         .measurement_time(Duration::from_secs(3))
         .configure_from_args();
     c.bench_function("somieski branch onset to 80 m/s", |b| {
-        b.iter(|| black_box(branch(TyreKind::Somieski)))
+        b.iter(|| black_box(branch(TyreKind::SOMIESKI)))
     });
     c.bench_function("von Schlippe branch onset to 80 m/s", |b| {
-        b.iter(|| black_box(branch(TyreKind::VonSchlippe)))
+        b.iter(|| black_box(branch(TyreKind::VON_SCHLIPPE)))
     });
     c.bench_function("onset curve, 100 points (von Schlippe, sigma)", |b| {
         b.iter(|| {
             black_box(
                 onset_curve(
-                    &params(TyreKind::VonSchlippe),
+                    &params(TyreKind::VON_SCHLIPPE),
                     LOAD,
                     "sigma",
                     (0.15, 0.45),
@@ -119,7 +119,7 @@ fn main() {
     }
 
     // One timed run of each, and the brute force at equal accuracy.
-    for tyre in TyreKind::ALL {
+    for tyre in TyreKind::all() {
         // The continuation takes tens of milliseconds: the median of several runs, so
         // that one run slowed by the shared machine does not set the ratio.
         let mut runs: Vec<f64> = (0..7).map(|_| time_once(|| branch(tyre)).0).collect();

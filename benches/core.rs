@@ -68,7 +68,7 @@ fn wall_times(p: &Parameters, reps: usize) -> (f64, f64) {
 fn tyre_cost_ratio(reps: usize) -> (f64, f64, f64) {
     let somieski = Parameters::default();
     let von_schlippe = Parameters {
-        tyre: TyreKind::VonSchlippe,
+        tyre: TyreKind::VON_SCHLIPPE,
         ..Parameters::default()
     };
     let time = |p: &Parameters| {
@@ -94,7 +94,7 @@ fn benches(c: &mut Criterion) {
         step_v * 1e9,
         step_s * 1e9
     );
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let p = Parameters {
             tyre,
             ..Parameters::default()

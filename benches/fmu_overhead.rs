@@ -59,7 +59,7 @@ fn through_c_api(tyre: TyreKind) -> f64 {
         assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
         assert_eq!(fmi2SetReal(c, &0, 1, &SPEED), fmi2OK);
         assert_eq!(fmi2SetReal(c, &1, 1, &9000.0), fmi2OK);
-        assert_eq!(fmi2SetInteger(c, &100, 1, &(tyre as i32)), fmi2OK);
+        assert_eq!(fmi2SetInteger(c, &100, 1, &(tyre.code() as i32)), fmi2OK);
         assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
         let mut t = 0.0;
         for k in 1..=STEPS {
@@ -118,7 +118,7 @@ fn main() {
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2))
         .configure_from_args();
-    for tyre in TyreKind::ALL {
+    for tyre in TyreKind::all() {
         let name = tyre.cli_name();
         c.bench_function(&format!("bare_loop_{name}"), |b| b.iter(|| bare(tyre)));
         c.bench_function(&format!("fmi_c_api_{name}"), |b| {
@@ -126,7 +126,7 @@ fn main() {
         });
     }
     c.final_summary();
-    for tyre in TyreKind::ALL {
+    for tyre in TyreKind::all() {
         // The two paths compute the same numbers.
         assert_eq!(bare(tyre).to_bits(), through_c_api(tyre).to_bits());
         let (ratio, low, high, b, f) = paired_ratio(tyre, 201);

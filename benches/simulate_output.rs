@@ -28,7 +28,7 @@ fn run(p: &Parameters, write_rows: bool) -> f64 {
 }
 
 fn main() {
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let p = Parameters {
             tyre,
             ..Parameters::default()

@@ -5,8 +5,8 @@ use nose_gear_shimmy::Simulation;
 
 fn main() {
     let tyre = match std::env::args().nth(1).as_deref() {
-        Some("von-schlippe") => TyreKind::VonSchlippe,
-        _ => TyreKind::Somieski,
+        Some("von-schlippe") => TyreKind::VON_SCHLIPPE,
+        _ => TyreKind::SOMIESKI,
     };
     let p = Parameters {
         tyre,

@@ -42,7 +42,7 @@ fn main() {
     } else {
         tolerances
     };
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let reference = psi_record(simulation(tyre, Method::DormandPrince853, 1e-13), 2000);
         let other = psi_record(simulation(tyre, Method::DormandPrince5, 1e-13), 2000);
         let spread = reference

@@ -24,7 +24,7 @@ fn params(tyre: TyreKind) -> Parameters {
 /// ratio must approach it as V → V*, with an error linear in V − V*.
 #[test]
 fn amplitude_follows_the_square_root_law_from_the_first_lyapunov_coefficient() {
-    for tyre in TyreKind::ALL {
+    for tyre in TyreKind::all() {
         let p = params(tyre);
         let h = onset(&p, LOAD, DEFAULT_SCAN).unwrap().unwrap();
         let (c_psi, c_y) = h.amplitude_coefficient;
@@ -61,7 +61,7 @@ fn amplitude_follows_the_square_root_law_from_the_first_lyapunov_coefficient() {
 /// simulator (tolerance 1e-8) over their period return to their start.
 #[test]
 fn somieski_orbits_close_on_themselves_under_the_simulator() {
-    let p = params(TyreKind::Somieski);
+    let p = params(TyreKind::SOMIESKI);
     let d = bifurcation_diagram(&p, LOAD, (5.0, 80.0), &Options::default()).unwrap();
     let b = &d.branches[0];
     let mut checked = 0;
@@ -117,7 +117,7 @@ fn maxima(sim: &mut Simulation, dt: f64, count: usize) -> Vec<f64> {
 /// inside and from outside.
 #[test]
 fn somieski_floquet_multiplier_matches_the_decay_of_a_perturbed_simulation() {
-    let p = params(TyreKind::Somieski);
+    let p = params(TyreKind::SOMIESKI);
     let pt = cycle_at_speed(&p, LOAD, 30.0, &Options::default()).unwrap();
     assert!(pt.stable);
     let mu = pt.multipliers[0];
@@ -149,7 +149,7 @@ fn somieski_floquet_multiplier_matches_the_decay_of_a_perturbed_simulation() {
 /// just outside grows away from it, at the Floquet rate.
 #[test]
 fn unstable_cycle_separates_decay_from_growth() {
-    let mut p = params(TyreKind::Somieski);
+    let mut p = params(TyreKind::SOMIESKI);
     p.b3 = -3e5;
     let h = onset(&p, LOAD, DEFAULT_SCAN).unwrap().unwrap();
     assert_eq!(
@@ -194,7 +194,7 @@ fn unstable_cycle_separates_decay_from_growth() {
 /// are the cycle's, and one period later it is back at the same state.
 #[test]
 fn von_schlippe_simulation_settles_onto_the_harmonic_balance_cycle() {
-    let p = params(TyreKind::VonSchlippe);
+    let p = params(TyreKind::VON_SCHLIPPE);
     for v in [22.0, 30.0] {
         let pt = cycle_at_speed(&p, LOAD, v, &Options::default()).unwrap();
         assert!(pt.stable, "stable at {v}");
@@ -252,7 +252,7 @@ fn von_schlippe_simulation_settles_onto_the_harmonic_balance_cycle() {
 /// The paper's brute force and the continuation agree where the branch is stable.
 #[test]
 fn sweep_and_continuation_agree_on_the_stable_branch() {
-    for tyre in TyreKind::ALL {
+    for tyre in TyreKind::all() {
         let p = params(tyre);
         for v in [25.0, 40.0] {
             let pt = cycle_at_speed(&p, LOAD, v, &Options::default()).unwrap();
@@ -275,7 +275,7 @@ fn sweep_and_continuation_agree_on_the_stable_branch() {
 /// softening spring the cycle below onset is unstable and the simulation leaves it.
 #[test]
 fn von_schlippe_floquet_multiplier_matches_simulation_on_both_sides_of_onset() {
-    let p = params(TyreKind::VonSchlippe);
+    let p = params(TyreKind::VON_SCHLIPPE);
     let v = 21.0;
     let pt = cycle_at_speed(&p, LOAD, v, &Options::default()).unwrap();
     let mu = pt.multipliers[0];
@@ -297,7 +297,7 @@ fn von_schlippe_floquet_multiplier_matches_simulation_on_both_sides_of_onset() {
     assert!((ratio - mu.re).abs() < 0.002, "{ratio} vs {mu}");
 
     // Subcritical (softening spring): an unstable cycle at 19 m/s.
-    let mut p = params(TyreKind::VonSchlippe);
+    let mut p = params(TyreKind::VON_SCHLIPPE);
     p.b3 = -1e5;
     let pt = cycle_at_speed(&p, LOAD, 19.0, &Options::default()).unwrap();
     assert!(!pt.stable && pt.multipliers[0].norm() > 1.0);
@@ -329,7 +329,7 @@ fn von_schlippe_floquet_multiplier_matches_simulation_on_both_sides_of_onset() {
 #[test]
 fn somieski_monodromy_has_the_trivial_multiplier_and_liouvilles_determinant() {
     use nose_gear_shimmy::analysis::shooting::Shooting;
-    let p = params(TyreKind::Somieski);
+    let p = params(TyreKind::SOMIESKI);
     for v in [22.0, 30.0, 60.0] {
         let pt = cycle_at_speed(&p, LOAD, v, &Options::default()).unwrap();
         let sh = Shooting::new(&p, LOAD, pt.period, v);
@@ -355,7 +355,7 @@ fn somieski_monodromy_has_the_trivial_multiplier_and_liouvilles_determinant() {
 /// point read one delay 2a/V back on the same cycle, are at round-off level.
 #[test]
 fn von_schlippe_cycle_solves_the_model_md_equations_in_the_time_domain() {
-    let p = params(TyreKind::VonSchlippe);
+    let p = params(TyreKind::VON_SCHLIPPE);
     for v in [20.0, 30.0] {
         let pt = cycle_at_speed(&p, LOAD, v, &Options::default()).unwrap();
         let o = pt.fourier.clone().unwrap();

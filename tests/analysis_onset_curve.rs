@@ -16,7 +16,7 @@ fn params(tyre: TyreKind) -> Parameters {
 
 #[test]
 fn curve_points_are_the_onsets_of_independent_solves() {
-    for tyre in TyreKind::ALL {
+    for tyre in TyreKind::all() {
         let p = params(tyre);
         let c = onset_curve(&p, LOAD, "sigma", (0.15, 0.45), DEFAULT_SCAN, 100).unwrap();
         let pts = &c.curves[0];
@@ -44,7 +44,7 @@ fn curve_points_are_the_onsets_of_independent_solves() {
 #[test]
 fn sigma_trends_of_the_paper() {
     let s = onset_curve(
-        &params(TyreKind::Somieski),
+        &params(TyreKind::SOMIESKI),
         LOAD,
         "sigma",
         (0.2, 0.4),
@@ -58,7 +58,7 @@ fn sigma_trends_of_the_paper() {
         "Somieski rises with sigma"
     );
     let v = onset_curve(
-        &params(TyreKind::VonSchlippe),
+        &params(TyreKind::VON_SCHLIPPE),
         LOAD,
         "sigma",
         (0.2, 0.34),
@@ -77,7 +77,7 @@ fn sigma_trends_of_the_paper() {
 /// speed: the curve ends on the range edge and the interval is reported.
 #[test]
 fn where_onset_disappears_is_found() {
-    let p = params(TyreKind::VonSchlippe);
+    let p = params(TyreKind::VON_SCHLIPPE);
     let c = onset_curve(&p, LOAD, "cvs", (5e5, 2e6), DEFAULT_SCAN, 100).unwrap();
     assert_eq!(c.no_onset.len(), 1, "{:?}", c.no_onset);
     let n = c.no_onset[0];

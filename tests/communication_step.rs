@@ -101,7 +101,7 @@ fn max_difference(a: &[f64], b: &[f64]) -> f64 {
 
 #[test]
 fn a_speed_ramp_through_onset_gives_the_same_psi_with_1_10_and_50_ms_steps() {
-    for (code, tyre) in [(1, TyreKind::Somieski), (2, TyreKind::VonSchlippe)] {
+    for (code, tyre) in [(1, TyreKind::SOMIESKI), (2, TyreKind::VON_SCHLIPPE)] {
         let exact = reference(tyre);
         let peak = exact.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         assert!(
@@ -171,7 +171,7 @@ fn core_ramp(tyre: TyreKind, own_value: bool) -> (Vec<f64>, u64) {
 
 #[test]
 fn an_input_one_rounding_unit_off_its_ramp_is_no_jump() {
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let (advanced, work_advanced) = core_ramp(tyre, false);
         let (set, work_set) = core_ramp(tyre, true);
         let d = max_difference(&advanced, &set);

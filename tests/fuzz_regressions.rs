@@ -546,7 +546,7 @@ fn advance_to_within_stops_at_the_budget_within_one_attempt() {
 fn the_work_budget_never_refuses_the_default_model() {
     use nose_gear_shimmy::model::Inputs;
     use nose_gear_shimmy::{Parameters, Simulation, TyreKind};
-    for (tyre, kind) in [(1, TyreKind::Somieski), (2, TyreKind::VonSchlippe)] {
+    for (tyre, kind) in [(1, TyreKind::SOMIESKI), (2, TyreKind::VON_SCHLIPPE)] {
         for (h, steps) in [
             (1e-5, 1000),
             (1e-3, 200),

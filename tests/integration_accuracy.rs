@@ -77,7 +77,7 @@ const EIGHT: Method = Method::DormandPrince853;
 #[test]
 fn smooth_somieski_run_converges_at_the_order_of_each_method() {
     // 15 m/s from 1°: the slip angle stays inside the linear region, no kinks.
-    let p = params(TyreKind::Somieski);
+    let p = params(TyreKind::SOMIESKI);
     for (method, h, least) in [(FIVE, 2e-3, 4.6), (EIGHT, 4e-3, 7.3)] {
         let order = observed_order(&p, 15.0, 0.5, h, true, method);
         assert!(order > least, "{method:?}: observed order {order}");
@@ -90,7 +90,7 @@ fn kinks_of_the_somieski_loads_keep_the_order_only_when_located() {
     // over two halvings (h → h/4): over one, the 8(5,3) errors, which sum the small
     // errors made at each kink, are not yet in the asymptotic range (2 → 1 ms reads
     // 10.3, 1 → 0.5 ms 2.9), and below h/4 they reach the reference's own error.
-    let p = params(TyreKind::Somieski);
+    let p = params(TyreKind::SOMIESKI);
     let r = reference(&p, 30.0, 1.0);
     let e = |h: f64, located: bool, method: Method| {
         let e = error(&final_state(&p, 30.0, 1.0, fixed(h, located, method)), &r);
@@ -121,7 +121,7 @@ fn von_schlippe_with_distance_memory_converges_at_high_order() {
     for kin in [Kinematics::AsPublished, Kinematics::Consistent] {
         let p = Parameters {
             kinematics: kin,
-            ..params(TyreKind::VonSchlippe)
+            ..params(TyreKind::VON_SCHLIPPE)
         };
         for speed in [15.0, 30.0] {
             for (method, h, least) in [(FIVE, 1e-3, 4.0), (EIGHT, 6e-3, 6.5)] {
@@ -138,7 +138,7 @@ fn von_schlippe_with_distance_memory_converges_at_high_order() {
 #[test]
 fn delay_kinks_keep_the_order_only_when_stepped_onto() {
     // At 21 m/s the start-up kink comes back every 2a/V = 9.52 ms, off the 1 ms grid.
-    let p = params(TyreKind::VonSchlippe);
+    let p = params(TyreKind::VON_SCHLIPPE);
     let (speed, t_end) = (21.0, 0.05);
     let r = reference(&p, speed, t_end);
     for (method, h, least) in [(FIVE, 1e-3, 4.5), (EIGHT, 2e-3, 6.5)] {
@@ -174,7 +174,7 @@ fn von_schlippe_rear_point_is_the_front_point_2a_of_travel_earlier() {
     for kin in [Kinematics::AsPublished, Kinematics::Consistent] {
         let p = Parameters {
             kinematics: kin,
-            ..params(TyreKind::VonSchlippe)
+            ..params(TyreKind::VON_SCHLIPPE)
         };
         let speed = 25.0;
         let dt = 1e-4;
@@ -205,7 +205,7 @@ fn von_schlippe_rear_point_is_the_front_point_2a_of_travel_earlier() {
 
 #[test]
 fn default_tolerance_keeps_psi_within_a_microradian_at_30_m_s() {
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let p = params(tyre);
         let mut tight_p = p.clone();
         tight_p.tolerance = 1e-12;
@@ -246,7 +246,7 @@ fn peak_psi(p: &Parameters, speed: f64, from: f64, to: f64) -> f64 {
 
 #[test]
 fn both_models_damp_at_15_m_s_and_settle_on_a_limit_cycle_at_30_m_s() {
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let p = params(tyre);
         assert!(
             peak_psi(&p, 15.0, 2.0, 3.0) < 1e-3 * p.psi0,
@@ -269,7 +269,7 @@ fn both_models_damp_at_15_m_s_and_settle_on_a_limit_cycle_at_30_m_s() {
 fn at_standstill_the_yaw_mode_decays_with_the_regularised_tyre_damping() {
     // With V = 0 the deflection is frozen (ẏ₁ = (e − a)ψ̇ = 0 for e = a) and ψ is a
     // damped oscillator whose decay rate is (c + κa²c_FαF_z/V_min)/(2I_z).
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         for v_min in [2.0, 5.0] {
             let mut p = params(tyre);
             p.v_min = v_min;
@@ -303,7 +303,7 @@ fn at_standstill_the_yaw_mode_decays_with_the_regularised_tyre_damping() {
 
 #[test]
 fn braking_to_a_stop_and_standing_stays_finite_with_bounded_memory() {
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let p = params(tyre);
         let mut sim = Simulation::new(p, Inputs::constant(40.0, LOAD), 0.0).unwrap();
         sim.advance_to(1.0).unwrap();
@@ -330,7 +330,7 @@ fn braking_to_a_stop_and_standing_stays_finite_with_bounded_memory() {
 
 #[test]
 fn any_communication_step_from_1e_5_to_1_s_gives_the_same_answer() {
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let p = params(tyre);
         let exact = reference(&p, 30.0, 1.0);
         for step in [1e-5_f64, 1e-3, 0.1, 1.0] {
@@ -353,7 +353,7 @@ fn any_communication_step_from_1e_5_to_1_s_gives_the_same_answer() {
 fn a_ramp_given_as_a_rate_matches_many_small_held_steps() {
     // The same speed ramp 10 → 40 m/s over 1 s, once as an input derivative and once as
     // values held over 0.1 ms steps: the held version converges on the ramp.
-    for tyre in [TyreKind::Somieski, TyreKind::VonSchlippe] {
+    for tyre in [TyreKind::SOMIESKI, TyreKind::VON_SCHLIPPE] {
         let p = params(tyre);
         let mut ramp = Simulation::new(p.clone(), Inputs::constant(10.0, LOAD), 0.0).unwrap();
         ramp.set_inputs(10.0, 30.0, LOAD, 0.0);
@@ -386,7 +386,7 @@ fn coincident_load_thresholds_are_crossed_together() {
     let equal = Parameters {
         alpha_f: angle,
         alpha_m: angle,
-        ..params(TyreKind::Somieski)
+        ..params(TyreKind::SOMIESKI)
     };
     let apart = Parameters {
         alpha_m: angle * (1.0 + 1e-8),

@@ -126,7 +126,7 @@ fn collocation_unstable_count(lin: &onset::Linearisation, nodes: usize) -> usize
 fn von_schlippe_root_count_agrees_with_an_independent_collocation() {
     for (e, kin) in [(0.1, 1), (0.05, 1), (0.2, 1), (0.1, 2)] {
         let mut p = Parameters {
-            tyre: TyreKind::VonSchlippe,
+            tyre: TyreKind::VON_SCHLIPPE,
             ..Parameters::default()
         };
         p.set("e", e).unwrap();
@@ -171,7 +171,7 @@ fn simulated_growth_rate(p: &Parameters, speed: f64, t_from: f64, t_to: f64) -> 
 fn von_schlippe_onset_separates_decay_from_growth_in_long_simulations() {
     for kin in [Kinematics::AsPublished, Kinematics::Consistent] {
         let p = Parameters {
-            tyre: TyreKind::VonSchlippe,
+            tyre: TyreKind::VON_SCHLIPPE,
             kinematics: kin,
             ..Parameters::default()
         };
@@ -226,7 +226,7 @@ fn somieski_decay_rate_matches_the_jacobian_eigenvalues() {
 #[test]
 fn criticality_is_reported_and_linear_von_schlippe_is_degenerate() {
     let p = Parameters {
-        tyre: TyreKind::VonSchlippe,
+        tyre: TyreKind::VON_SCHLIPPE,
         ..Parameters::default()
     };
     let h = onset::onset(&p, LOAD, (1.0, 150.0)).unwrap().unwrap();
@@ -245,7 +245,7 @@ fn every_crossing_is_found_where_stability_is_lost_and_regained() {
     // again, then unstable at high speed. Compare with a brute-force scan of the
     // independent collocation count.
     let mut p = Parameters {
-        tyre: TyreKind::VonSchlippe,
+        tyre: TyreKind::VON_SCHLIPPE,
         ..Parameters::default()
     };
     p.set("e", 0.05).unwrap();

@@ -69,8 +69,8 @@ fn heun_ratio(p: &Parameters, v: f64, t_end: f64, dt: f64) -> f64 {
     };
     let rhs = |x: &[f64; 3], rear_front: f64| -> [f64; 3] {
         let alpha = x[2] / p.sigma;
-        let (fy, mz) = match p.tyre {
-            TyreKind::Somieski => {
+        let (fy, mz) = match p.tyre.cli_name() {
+            "somieski" => {
                 let fy = p.c_f_alpha * LOAD * alpha.clamp(-p.alpha_f, p.alpha_f);
                 let mz = if alpha.abs() <= p.alpha_m {
                     p.c_m_alpha * LOAD * (p.alpha_m / PI) * (PI * alpha / p.alpha_m).sin()
@@ -79,13 +79,14 @@ fn heun_ratio(p: &Parameters, v: f64, t_end: f64, dt: f64) -> f64 {
                 };
                 (fy, mz)
             }
-            TyreKind::VonSchlippe => {
+            "von-schlippe" => {
                 let y2 = rear_front - q * (p.e + p.a) * x[0];
                 (
                     p.cvs * (p.a + p.sigma) * (x[2] + y2),
                     p.cvs * (p.a * p.a / 3.0 + p.sigma * (p.a + p.sigma)) * (x[2] - y2),
                 )
             }
+            other => panic!("no independent reference for the {other} tyre"),
         };
         let md = -(p.kappa / v) * p.a * p.a * p.c_f_alpha * LOAD * x[1];
         let k = ((p.b3 * x[0] + p.b2) * x[0] + p.b1) * x[0] + p.b0;
@@ -137,7 +138,7 @@ fn reading(lo: f64, hi: f64, ratio: impl Fn(f64) -> f64) -> f64 {
 fn finite_time_readings_reproduce_the_papers_onset_speeds() {
     let som = Parameters::default();
     let vs = Parameters {
-        tyre: TyreKind::VonSchlippe,
+        tyre: TyreKind::VON_SCHLIPPE,
         ..Parameters::default()
     };
     let hopf_som = onset::onset(&som, LOAD, (1.0, 150.0))

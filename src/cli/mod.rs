@@ -47,11 +47,24 @@ enum Command {
     Fmu(fmu::FmuArgs),
 }
 
+/// `--tyre`'s help, from the tyre registry.
+fn tyre_help() -> String {
+    format!("Tyre model: {}", TyreKind::cli_names_text())
+}
+
+/// `--tyre`'s long help (`--help`): every model with its one-line description.
+fn tyre_long_help() -> String {
+    let models: Vec<String> = TyreKind::all()
+        .map(|t| format!("  {}: {}", t.cli_name(), t.entry().description))
+        .collect();
+    format!("Tyre model, one of\n{}", models.join("\n"))
+}
+
 /// Options every subcommand takes.
 #[derive(Args, Clone, Debug)]
 pub struct ModelArgs {
-    /// Tyre model: somieski or von-schlippe.
-    #[arg(long, default_value = "somieski")]
+    /// Tyre model (see the list below).
+    #[arg(long, default_value = "somieski", help = tyre_help(), long_help = tyre_long_help())]
     pub tyre: String,
     /// Set a parameter by its FMU name, in SI units (repeatable), e.g. --set sigma=0.25.
     #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
@@ -63,8 +76,9 @@ impl ModelArgs {
     pub fn parameters(&self) -> Result<Parameters, CliError> {
         let tyre = TyreKind::from_cli_name(&self.tyre).ok_or_else(|| {
             CliError::Usage(format!(
-                "unknown tyre model '{}' (use somieski or von-schlippe)",
-                self.tyre
+                "unknown tyre model '{}' (use {})",
+                self.tyre,
+                TyreKind::cli_names_text()
             ))
         })?;
         let mut p = Parameters {

@@ -8,6 +8,7 @@ pub mod library;
 
 use library::LibraryInfo;
 
+use shimmy_core::params::TyreKind;
 use shimmy_fmu::model_description::model_description_xml;
 use shimmy_fmu::variables::{self, Causality, VarType};
 use shimmy_fmu::MODEL_IDENTIFIER;
@@ -183,6 +184,21 @@ fn platforms_html(platforms: &[LibraryInfo]) -> String {
     )
 }
 
+/// One paragraph per tyre model of the registry, with its load laws.
+fn tyres_html() -> String {
+    let paragraphs: Vec<String> = TyreKind::all()
+        .map(|t| {
+            format!(
+                "<p><b>tyreModel = {}, {}</b>: {}</p>",
+                t.code(),
+                html_escape(&t.to_string()),
+                html_escape(t.entry().equations)
+            )
+        })
+        .collect();
+    paragraphs.join("\n")
+}
+
 /// `documentation/index.html`, generated from the same variable table; `platforms` are
 /// the binaries the FMU carries, as [`library::inspect`] read them.
 pub fn documentation_html(platforms: &[LibraryInfo]) -> String {
@@ -212,7 +228,7 @@ pub fn documentation_html(platforms: &[LibraryInfo]) -> String {
             html_escape(&unit),
             start,
             range,
-            html_escape(v.description)
+            html_escape(&v.full_description())
         ));
     }
     let outputs: Vec<&str> = variables::all()
@@ -238,12 +254,7 @@ M_d = -(kappa / max(V, vMin)) a^2 cFalpha Fz psi'
 y1' = V psi + (e - a) psi' - (V / sigma) y1,    alpha = y1 / sigma,    s' = V
 M_s = M_z - e F_y
 </pre>
-<p><b>tyreModel = 1, Somieski</b>: F_y = cFalpha Fz alpha for |alpha| &le; alphaF, else cFalpha Fz sign(alpha) alphaF;
-M_z = cMalpha Fz (alphaM/&pi;) sin(&pi; alpha/alphaM) for |alpha| &le; alphaM, else 0.</p>
-<p><b>tyreModel = 2, von Schlippe</b>: F_y = cvs (a + sigma)(y1 + y2), M_z = cvs (a&sup2;/3 + sigma(a + sigma))(y1 - y2),
-where the rear contact point follows the front one with a delay of 2a of rolled <i>distance</i> (not time), so the
-model stays defined when V varies or reaches 0. <code>vonSchlippeKinematics</code> = 1 uses the contact-point signs
-as published, 2 the kinematically consistent ones (points behind the swivel move as &minus;d&psi;).</p>
+{tyres}
 <p>The integrator is an adaptive Dormand&ndash;Prince 8(5,3) with relative tolerance <code>tolerance</code>, relative
 to the size of the state however small it is (a disturbance decaying below onset keeps its relative accuracy, so the
 cycle that grows from it past onset does not depend on how the steps fell); every communication point and every kink
@@ -324,6 +335,7 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
             .join(", "),
         rows = rows,
         platforms = platforms_html(platforms),
+        tyres = tyres_html(),
     )
 }
 

@@ -29,9 +29,12 @@ run bifurcation_somieski bifurcation --from 5 --to 60 --csv "$OUT/bifurcation_so
 run bifurcation_vs       bifurcation --tyre von-schlippe --from 5 --to 60 --csv "$OUT/bifurcation_vs.csv"
 run onset_curve_sigma    onset-curve --param sigma --from 0.15 --to 0.45 --csv "$OUT/onset_curve_sigma.csv"
 run bad_parameter        simulate --speed 30 --set sigma=-1
+run bad_tyre             hopf --tyre pacejka
+run help_hopf            hopf --help
 
 if [ -f "$FMU" ]; then
     unzip -p "$FMU" modelDescription.xml > "$OUT/modelDescription.xml"
+    unzip -p "$FMU" documentation/index.html > "$OUT/index.html"
     .venv/bin/python - "$FMU" "$OUT" <<'PY'
 import sys
 import numpy as np

@@ -5,9 +5,10 @@ use super::continuation::{correct_fixed, correct_fixed_last, follow, CurvePoint,
 use super::harmonic::{floquet_multipliers, FourierOrbit, HarmonicBalance};
 use super::shooting::{orbit_amplitudes, Shooting};
 use super::{check_speed_range, AnalysisError};
-use nalgebra::{Complex, DVector};
+use nalgebra::{Complex, DVector, Matrix3};
 use shimmy_core::onset::{count_unstable, hopf_points, linearise, Criticality, HopfPoint};
 use shimmy_core::params::{Parameters, TyreKind};
+use shimmy_core::tyre::{LoadDependence, Memory};
 use std::f64::consts::PI;
 
 type C64 = Complex<f64>;
@@ -205,10 +206,7 @@ pub fn bifurcation_diagram(
             ));
             continue;
         }
-        let branch = match p.tyre {
-            TyreKind::Somieski => somieski_branch(p, load, range, h, options),
-            TyreKind::VonSchlippe => von_schlippe_branch(p, load, range, h, options),
-        };
+        let branch = cycle_branch(p, load, range, h, options);
         match branch {
             Ok(b) => {
                 if let Some(pt) = b.points.iter().find(|pt| pt.amplitude_psi > 0.5) {
@@ -303,22 +301,68 @@ fn hopf_origin(h: &HopfPoint, stable: bool) -> OrbitPoint {
 /// Distance from the Hopf speed of the first computed cycle (relative).
 const START_OFFSET: f64 = 2e-3;
 
-fn somieski_point(sh: &Shooting, z: &DVector<f64>) -> Result<OrbitPoint, AnalysisError> {
+/// The branch of cycles from Hopf point `h`, by the method the tyre's capabilities
+/// admit: shooting for an ODE, harmonic balance for a linear tyre with a delay.
+fn cycle_branch(
+    p: &Parameters,
+    load: f64,
+    range: (f64, f64),
+    h: &HopfPoint,
+    options: &Options,
+) -> Result<Branch, AnalysisError> {
+    let capabilities = p.tyre.capabilities();
+    match capabilities.memory {
+        Memory::None => shooting_branch(p, load, range, h, options),
+        Memory::TransportDelay if capabilities.linear_loads => {
+            harmonic_balance_branch(p, load, range, h, options)
+        }
+        Memory::TransportDelay => Err(AnalysisError::Invalid(format!(
+            "the {} tyre has a memory and nonlinear loads: no periodic-orbit method here \
+             handles that combination (use a speed sweep of simulations)",
+            p.tyre
+        ))),
+    }
+}
+
+/// The two nontrivial Floquet multipliers of monodromy matrix `m`, largest first.
+fn nontrivial_multipliers(sh: &Shooting, m: &Matrix3<f64>, period: f64, speed: f64) -> Vec<C64> {
+    let p = &sh.params;
+    let mut mult = match p.tyre.capabilities().loads_depend_on {
+        LoadDependence::FrontDeflectionOnly => {
+            // det M is exact by Liouville (the trace of the Jacobian,
+            // −(c + c_d)/I_z − V/σ, does not depend on the state, kinks included); with
+            // the trivial multiplier 1 the two others are the roots of
+            // μ² − (tr M − 1)μ + det M.
+            let damping = p.c + p.tyre_damping_coefficient(speed, sh.load);
+            let det = ((-damping / p.iz - speed / p.sigma) * period).exp();
+            let sum = m.trace() - 1.0;
+            let disc = C64::new(sum * sum - 4.0 * det, 0.0).sqrt();
+            vec![
+                (C64::new(sum, 0.0) + disc) * 0.5,
+                (C64::new(sum, 0.0) - disc) * 0.5,
+            ]
+        }
+        LoadDependence::General => {
+            let mut all: Vec<C64> = m.complex_eigenvalues().iter().copied().collect();
+            if let Some((i, _)) = all
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1 - 1.0).norm().total_cmp(&(b.1 - 1.0).norm()))
+            {
+                all.remove(i);
+            }
+            all
+        }
+    };
+    mult.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+    mult
+}
+
+fn shooting_point(sh: &Shooting, z: &DVector<f64>) -> Result<OrbitPoint, AnalysisError> {
     let (x0, period, speed) = sh.unpack(z);
     let (m, _) = sh.monodromy(x0, period, speed)?;
-    // det M is exact by Liouville (the trace of the Jacobian, −(c + c_d)/I_z − V/σ, does
-    // not depend on the state, kinks included); with the trivial multiplier 1 the two
-    // others are the roots of μ² − (tr M − 1)μ + det M.
+    let mult = nontrivial_multipliers(sh, &m, period, speed);
     let p = &sh.params;
-    let damping = p.c + p.tyre_damping_coefficient(speed, sh.load);
-    let det = ((-damping / p.iz - speed / p.sigma) * period).exp();
-    let sum = m.trace() - 1.0;
-    let disc = C64::new(sum * sum - 4.0 * det, 0.0).sqrt();
-    let mut mult = vec![
-        (C64::new(sum, 0.0) + disc) * 0.5,
-        (C64::new(sum, 0.0) - disc) * 0.5,
-    ];
-    mult.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
     let (amplitude_psi, amplitude_y) = orbit_amplitudes(p, sh.load, speed, x0, period, 64)?;
     let stable = mult[0].norm() < 1.0;
     Ok(OrbitPoint {
@@ -338,7 +382,7 @@ fn in_range(v: f64, range: (f64, f64)) -> bool {
     v >= range.0 && v <= range.1
 }
 
-fn somieski_branch(
+fn shooting_branch(
     p: &Parameters,
     load: f64,
     range: (f64, f64),
@@ -375,7 +419,7 @@ fn somieski_branch(
         options,
         h,
         "shooting",
-        |z| somieski_point(&sh, z),
+        |z| shooting_point(&sh, z),
         |z| sh.unpack(z).2,
         |z| z[0].abs(),
     )
@@ -453,7 +497,10 @@ fn run_branch<C: super::continuation::Curve>(
     })
 }
 
-fn von_schlippe_point(hb: &HarmonicBalance, z: &DVector<f64>) -> Result<OrbitPoint, AnalysisError> {
+fn harmonic_balance_point(
+    hb: &HarmonicBalance,
+    z: &DVector<f64>,
+) -> Result<OrbitPoint, AnalysisError> {
     let orbit = hb.orbit(z)?;
     let mut mult = floquet_multipliers(&hb.params, hb.load, &orbit)?;
     // Drop the trivial multiplier: the one closest to 1.
@@ -479,7 +526,7 @@ fn von_schlippe_point(hb: &HarmonicBalance, z: &DVector<f64>) -> Result<OrbitPoi
     })
 }
 
-fn von_schlippe_branch(
+fn harmonic_balance_branch(
     p: &Parameters,
     load: f64,
     range: (f64, f64),
@@ -516,7 +563,7 @@ fn von_schlippe_branch(
         options,
         h,
         "harmonic balance",
-        |z| von_schlippe_point(&hb, z),
+        |z| harmonic_balance_point(&hb, z),
         |z| hb.unpack(z).2,
         |z| 2.0 * z[1].abs(),
     )

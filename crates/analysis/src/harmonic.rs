@@ -614,7 +614,7 @@ mod tests {
     #[test]
     fn monodromy_of_the_equilibrium_at_the_hopf_point_has_the_critical_pair() {
         let p = Parameters {
-            tyre: TyreKind::VonSchlippe,
+            tyre: TyreKind::VON_SCHLIPPE,
             ..Parameters::default()
         };
         let h = onset(&p, 9000.0, DEFAULT_SCAN).unwrap().unwrap();
@@ -641,7 +641,7 @@ mod tests {
     #[test]
     fn harmonic_balance_reduces_to_the_characteristic_equation() {
         let p = Parameters {
-            tyre: TyreKind::VonSchlippe,
+            tyre: TyreKind::VON_SCHLIPPE,
             ..Parameters::default()
         };
         let h = onset(&p, 9000.0, DEFAULT_SCAN).unwrap().unwrap();
@@ -664,7 +664,7 @@ mod tests {
     #[test]
     fn the_exact_psi_jacobian_matches_finite_differences() {
         let p = Parameters {
-            tyre: TyreKind::VonSchlippe,
+            tyre: TyreKind::VON_SCHLIPPE,
             ..Parameters::default()
         };
         let hb = HarmonicBalance::new(&p, 9000.0, 5, 140.0, 22.0);

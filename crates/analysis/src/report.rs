@@ -204,8 +204,8 @@ pub fn write_report(dir: &Path, stage: &(dyn Fn(&str) + Sync)) -> Result<Report,
     };
     let mut claims = Vec::new();
     let options = Options::default();
-    let som = params(TyreKind::Somieski);
-    let vs = params(TyreKind::VonSchlippe);
+    let som = params(TyreKind::SOMIESKI);
+    let vs = params(TyreKind::VON_SCHLIPPE);
     let h_som = onset_of(&som)?;
     let h_vs = onset_of(&vs)?;
 

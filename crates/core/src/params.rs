@@ -6,51 +6,8 @@
 
 use std::fmt;
 
-/// Which tyre–ground model closes the equations of motion.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum TyreKind {
-    /// Nonlinear saturating side force and sinusoidal aligning moment, no delay.
-    Somieski = 1,
-    /// Linear stretched-string loads with the rear contact point delayed by 2a of travel.
-    VonSchlippe = 2,
-}
-
-impl TyreKind {
-    pub const ALL: [TyreKind; 2] = [TyreKind::Somieski, TyreKind::VonSchlippe];
-
-    pub fn from_code(code: i64) -> Option<Self> {
-        match code {
-            1 => Some(TyreKind::Somieski),
-            2 => Some(TyreKind::VonSchlippe),
-            _ => None,
-        }
-    }
-
-    /// The name used on the command line and in JSON output.
-    pub fn cli_name(self) -> &'static str {
-        match self {
-            TyreKind::Somieski => "somieski",
-            TyreKind::VonSchlippe => "von-schlippe",
-        }
-    }
-
-    pub fn from_cli_name(name: &str) -> Option<Self> {
-        match name {
-            "somieski" => Some(TyreKind::Somieski),
-            "von-schlippe" | "vonschlippe" | "von_schlippe" => Some(TyreKind::VonSchlippe),
-            _ => None,
-        }
-    }
-}
-
-impl fmt::Display for TyreKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            TyreKind::Somieski => "Somieski",
-            TyreKind::VonSchlippe => "von Schlippe",
-        })
-    }
-}
+pub use crate::tyre::TyreKind;
+use crate::tyre::{TYRE_MODELS, TYRE_MODEL_COUNT};
 
 /// The two sign conventions for the von Schlippe contact-point kinematics (see the README).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -127,7 +84,7 @@ pub const DEFAULT_PSI0: f64 = std::f64::consts::PI / 180.0;
 impl Default for Parameters {
     fn default() -> Self {
         Parameters {
-            tyre: TyreKind::Somieski,
+            tyre: TyreKind::SOMIESKI,
             kinematics: Kinematics::AsPublished,
             a: 0.1,
             sigma: 0.3,
@@ -255,17 +212,55 @@ pub struct ParamSpec {
     pub unit: &'static str,
     /// Unit shown to people when it differs from the SI unit (angles in degrees).
     pub display_unit: Option<&'static str>,
+    /// For an integer code, what is coded; the codes are listed after it by
+    /// [`ParamSpec::description`].
     pub description: &'static str,
+    /// The meaning of each value of an integer code (empty for other parameters).
+    pub codes: &'static [CodeName],
     pub range: Range,
     pub tunability: Tunability,
     pub value_type: ParamType,
     pub get: fn(&Parameters) -> f64,
-    pub set: fn(&mut Parameters, f64),
+    /// Stores a value already checked against the range; fails only for a code with
+    /// no meaning, so that no value is ever silently replaced.
+    pub set: fn(&mut Parameters, f64) -> Result<(), ParamError>,
+}
+
+/// One value of an integer code and what it selects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CodeName {
+    pub code: i64,
+    pub name: &'static str,
+    /// A few words after the name, in parentheses (may be empty).
+    pub summary: &'static str,
 }
 
 impl ParamSpec {
     pub fn default_value(&self) -> f64 {
         (self.get)(&Parameters::default())
+    }
+
+    /// The description, with the codes' meanings for an integer code:
+    /// `Tyre model: 1 = Somieski (nonlinear), 2 = von Schlippe (…)`.
+    pub fn full_description(&self) -> String {
+        if self.codes.is_empty() {
+            return self.description.to_string();
+        }
+        let codes: Vec<String> = self
+            .codes
+            .iter()
+            .map(|c| match c.summary {
+                "" => format!("{} = {}", c.code, c.name),
+                s => format!("{} = {} ({s})", c.code, c.name),
+            })
+            .collect();
+        format!("{}: {}", self.description, codes.join(", "))
+    }
+
+    /// Checks `value` and stores it in `p`; on error `p` is unchanged.
+    pub fn store(&'static self, p: &mut Parameters, value: f64) -> Result<(), ParamError> {
+        check_value(self, value)?;
+        (self.set)(p, value)
     }
 }
 
@@ -285,8 +280,12 @@ macro_rules! real {
             range: $range,
             tunability: Tunability::$tun,
             value_type: ParamType::Real,
+            codes: &[],
             get: |p| p.$field,
-            set: |p, v| p.$field = v,
+            set: |p, v| {
+                p.$field = v;
+                Ok(())
+            },
         }
     };
 }
@@ -305,6 +304,25 @@ const MIN_V_MIN: f64 = 1e-3;
 /// Number of parameters (fixed at compile time so tables built from them need no heap).
 pub const PARAMETER_COUNT: usize = 22;
 
+/// The `tyreModel` codes, from the tyre registry.
+const TYRE_CODES: [CodeName; TYRE_MODEL_COUNT] = {
+    let mut codes = [CodeName {
+        code: 0,
+        name: "",
+        summary: "",
+    }; TYRE_MODEL_COUNT];
+    let mut i = 0;
+    while i < TYRE_MODEL_COUNT {
+        codes[i] = CodeName {
+            code: TYRE_MODELS[i].code,
+            name: TYRE_MODELS[i].display_name,
+            summary: TYRE_MODELS[i].summary,
+        };
+        i += 1;
+    }
+    codes
+};
+
 /// Every parameter, in the order the FMU and the documentation list them.
 pub static PARAMETERS: &[ParamSpec] = &PARAMETER_TABLE;
 
@@ -313,23 +331,48 @@ static PARAMETER_TABLE: [ParamSpec; PARAMETER_COUNT] = [
         name: "tyreModel",
         unit: "",
         display_unit: None,
-        description: "Tyre model: 1 = Somieski (nonlinear), 2 = von Schlippe (stretched string with delay)",
-        range: Range::closed(1.0, 2.0),
+        description: "Tyre model",
+        codes: &TYRE_CODES,
+        range: Range::closed(1.0, TYRE_MODEL_COUNT as f64),
         tunability: Tunability::Fixed,
         value_type: ParamType::Integer,
-        get: |p| p.tyre as i32 as f64,
-        set: |p, v| p.tyre = TyreKind::from_code(v as i64).unwrap_or(p.tyre),
+        get: |p| p.tyre.code() as f64,
+        set: |p, v| {
+            p.tyre = TyreKind::from_code(v as i64).ok_or(ParamError::NoSuchCode {
+                name: "tyreModel",
+                value: v,
+            })?;
+            Ok(())
+        },
     },
     ParamSpec {
         name: "vonSchlippeKinematics",
         unit: "",
         display_unit: None,
-        description: "von Schlippe contact-point signs: 1 = as published, 2 = kinematically consistent",
+        description: "von Schlippe contact-point signs",
+        codes: &[
+            CodeName {
+                code: Kinematics::AsPublished as i64,
+                name: "as published",
+                summary: "",
+            },
+            CodeName {
+                code: Kinematics::Consistent as i64,
+                name: "kinematically consistent",
+                summary: "",
+            },
+        ],
         range: Range::closed(1.0, 2.0),
         tunability: Tunability::Fixed,
         value_type: ParamType::Integer,
         get: |p| p.kinematics as i32 as f64,
-        set: |p, v| p.kinematics = Kinematics::from_code(v as i64).unwrap_or(p.kinematics),
+        set: |p, v| {
+            p.kinematics = Kinematics::from_code(v as i64).ok_or(ParamError::NoSuchCode {
+                name: "vonSchlippeKinematics",
+                value: v,
+            })?;
+            Ok(())
+        },
     },
     real!("a", a, "m", None, Fixed, Range::closed(MIN_LENGTH, 2.0), "Half contact length of the tyre"),
     real!("sigma", sigma, "m", None, Fixed, Range::closed(MIN_LENGTH, 5.0), "Tyre relaxation length"),
@@ -364,6 +407,11 @@ pub enum ParamError {
         unit: &'static str,
     },
     NotInteger {
+        name: &'static str,
+        value: f64,
+    },
+    /// An integer code within the range that selects nothing.
+    NoSuchCode {
         name: &'static str,
         value: f64,
     },
@@ -402,6 +450,9 @@ impl fmt::Display for ParamError {
                     f,
                     "parameter '{name}' = {value} is invalid: it must be an integer code"
                 )
+            }
+            ParamError::NoSuchCode { name, value } => {
+                write!(f, "parameter '{name}' = {value} is invalid: no such code")
             }
             ParamError::Inconsistent(msg) => f.write_str(msg),
         }
@@ -443,9 +494,8 @@ impl Parameters {
     /// Sets a parameter by name; on error the parameter set is unchanged.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
         let spec = find_param(name).ok_or_else(|| ParamError::Unknown(name.to_string()))?;
-        check_value(spec, value)?;
         let mut candidate = self.clone();
-        (spec.set)(&mut candidate, value);
+        spec.store(&mut candidate, value)?;
         candidate.validate()?;
         *self = candidate;
         Ok(())
@@ -522,7 +572,8 @@ mod tests {
             ("a", f64::NAN),
             ("Iz", 0.0),
             ("alphaF", 0.0),
-            ("tyreModel", 3.0),
+            ("tyreModel", 0.0),
+            ("tyreModel", TyreKind::all().len() as f64 + 1.0),
             ("tyreModel", 1.5),
             ("b3", f64::INFINITY),
         ] {
@@ -535,6 +586,34 @@ mod tests {
     }
 
     #[test]
+    fn coded_parameters_list_every_code_of_the_registry() {
+        let tyre = find_param("tyreModel").unwrap();
+        let text = tyre.full_description();
+        assert!(
+            text.starts_with("Tyre model: 1 = Somieski (nonlinear), 2 = von Schlippe"),
+            "{text}"
+        );
+        for kind in TyreKind::all() {
+            assert!(
+                text.contains(&format!("{} = {}", kind.code(), kind)),
+                "{text}"
+            );
+            assert!(tyre.range.contains(kind.code() as f64));
+        }
+        assert!(!tyre.range.contains(TyreKind::all().len() as f64 + 1.0));
+        assert_eq!(
+            find_param("vonSchlippeKinematics")
+                .unwrap()
+                .full_description(),
+            "von Schlippe contact-point signs: 1 = as published, 2 = kinematically consistent"
+        );
+        assert_eq!(
+            find_param("sigma").unwrap().full_description(),
+            "Tyre relaxation length"
+        );
+    }
+
+    #[test]
     fn every_parameter_round_trips_through_its_accessors() {
         let mut p = Parameters::default();
         for spec in PARAMETERS {
@@ -543,7 +622,7 @@ mod tests {
             assert_eq!((spec.get)(&p), v, "{}", spec.name);
         }
         p.set_assignment("tyreModel=2").unwrap();
-        assert_eq!(p.tyre, TyreKind::VonSchlippe);
+        assert_eq!(p.tyre, TyreKind::VON_SCHLIPPE);
         p.set_assignment("sigma = 0.25").unwrap();
         assert_eq!(p.sigma, 0.25);
     }

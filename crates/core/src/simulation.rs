@@ -825,8 +825,8 @@ impl Simulation {
         let mut params = Parameters::default();
         for spec in PARAMETERS {
             let v = r.f64(spec.name)?;
-            crate::params::check_value(spec, v).map_err(|e| DecodeError(e.to_string()))?;
-            (spec.set)(&mut params, v);
+            spec.store(&mut params, v)
+                .map_err(|e| DecodeError(e.to_string()))?;
         }
         params.validate().map_err(|e| DecodeError(e.to_string()))?;
         let t = r.f64("time")?;
@@ -918,7 +918,7 @@ mod tests {
 
     impl TyreModel for RecordingSomieski {
         fn kind(&self) -> TyreKind {
-            TyreKind::Somieski
+            TyreKind::SOMIESKI
         }
         fn configure(&mut self, p: &Parameters) {
             self.inner.configure(p);

@@ -27,7 +27,7 @@ use super::instance::{Core, InputValues};
 use super::state_machine::FmuState;
 use super::variables::fnv1a64;
 use shimmy_core::codec::{Reader, Writer};
-use shimmy_core::params::{check_value, Parameters, PARAMETERS};
+use shimmy_core::params::{Parameters, PARAMETERS};
 use shimmy_core::simulation::Simulation;
 
 pub const MAGIC: &[u8; 4] = b"NGS1";
@@ -122,8 +122,7 @@ pub fn decode(bytes: &[u8]) -> Result<Core, String> {
     let mut params = Parameters::default();
     for spec in PARAMETERS {
         let v = r.f64(spec.name).map_err(e)?;
-        check_value(spec, v).map_err(|x| x.to_string())?;
-        (spec.set)(&mut params, v);
+        spec.store(&mut params, v).map_err(|x| x.to_string())?;
     }
     params.validate().map_err(|x| x.to_string())?;
     let [speed, speed_rate, load, load_rate] = r.f64s("inputs").map_err(e)?;

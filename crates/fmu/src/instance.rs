@@ -610,7 +610,15 @@ impl Instance {
             }
             match v.binding {
                 Binding::Param(spec) => {
-                    (spec.set)(&mut params, value);
+                    if let Err(e) = spec.store(&mut params, value) {
+                        return self.error(
+                            function,
+                            &format!(
+                                "variable '{}' (vr {vr}): {e}; value kept at its previous setting",
+                                v.name
+                            ),
+                        );
+                    }
                     params_changed = true;
                     tolerance_set |= spec.name == TOLERANCE;
                 }

@@ -7,6 +7,7 @@
 use super::logging::{CATEGORIES, LOG_ALL};
 use super::variables::{self, Causality, Initial, VarType, Variable};
 use serde::Serialize;
+use shimmy_core::params::TyreKind;
 
 /// Fixed so that the file is reproducible (xs:dateTime).
 pub const GENERATION_DATE_AND_TIME: &str = "2026-01-01T00:00:00Z";
@@ -53,7 +54,7 @@ struct ModelDescription {
     #[serde(rename = "@guid")]
     guid: String,
     #[serde(rename = "@description")]
-    description: &'static str,
+    description: String,
     #[serde(rename = "@version")]
     version: &'static str,
     #[serde(rename = "@generationTool")]
@@ -187,7 +188,7 @@ struct ScalarVariable {
     #[serde(rename = "@valueReference")]
     value_reference: u32,
     #[serde(rename = "@description")]
-    description: &'static str,
+    description: String,
     #[serde(rename = "@causality")]
     causality: &'static str,
     #[serde(rename = "@variability")]
@@ -278,7 +279,7 @@ fn scalar_variable(v: &Variable) -> ScalarVariable {
     ScalarVariable {
         name: v.name,
         value_reference: v.vr,
-        description: v.description,
+        description: v.full_description(),
         causality: v.causality.as_str(),
         variability: v.variability.as_str(),
         initial: v.initial.as_str(),
@@ -361,7 +362,7 @@ pub fn model_description_xml() -> Result<String, String> {
             if matches!(v.initial, Initial::Calculated) {
                 initial_unknowns.push(Unknown {
                     index: i + 1,
-                    dependencies: indices(&vars, v.initial_dependencies)?,
+                    dependencies: indices(&vars, &v.initial_dependencies.names())?,
                 });
             }
         }
@@ -370,8 +371,10 @@ pub fn model_description_xml() -> Result<String, String> {
         fmi_version: "2.0",
         model_name: super::MODEL_IDENTIFIER,
         guid: super::guid().to_string(),
-        description:
-            "Aircraft nose-landing-gear shimmy: torsional gear with Somieski or von Schlippe tyre",
+        description: format!(
+            "Aircraft nose-landing-gear shimmy: torsional gear with {} tyre",
+            TyreKind::list_text(|t| t.display_name)
+        ),
         version: env!("CARGO_PKG_VERSION"),
         generation_tool: format!("nose-gear-shimmy {}", env!("CARGO_PKG_VERSION")),
         generation_date_and_time: GENERATION_DATE_AND_TIME,

@@ -8,7 +8,9 @@
 //! Value references: inputs 0–1, outputs 2–10, parameters 100 + their index in
 //! `PARAMETERS`. They are unique across all types.
 
-use shimmy_core::params::{ParamSpec, ParamType, Range, Tunability, PARAMETERS, PARAMETER_COUNT};
+use shimmy_core::params::{
+    ParamSpec, ParamType, Range, Tunability, TyreKind, PARAMETERS, PARAMETER_COUNT,
+};
 use shimmy_core::simulation::Outputs;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -145,8 +147,19 @@ pub struct Variable {
     pub output_dependencies: &'static [&'static str],
     /// Names of the inputs and exact parameters an output depends on during
     /// initialisation (ModelStructure/InitialUnknowns).
-    pub initial_dependencies: &'static [&'static str],
+    pub initial_dependencies: InitialDependencies,
     pub binding: Binding,
+}
+
+impl Variable {
+    /// The description as the model description and the documentation show it (with
+    /// the meaning of each code of an integer code).
+    pub fn full_description(&self) -> String {
+        match self.binding {
+            Binding::Param(spec) => spec.full_description(),
+            _ => self.description.to_string(),
+        }
+    }
 }
 
 /// Default forward speed: above both tyre models' onset speeds, so the default experiment
@@ -176,48 +189,48 @@ const LOAD_RANGE: Range = Range {
     max_inclusive: true,
 };
 
-/// Everything the tyre loads can depend on at t = start (union over both tyre models).
-const TYRE_INIT_DEPS_FY: &[&str] = &[
-    "Fz",
-    "tyreModel",
-    "vonSchlippeKinematics",
-    "a",
-    "sigma",
-    "e",
-    "cFalpha",
-    "alphaF",
-    "cvs",
-    "psi0",
-    "y0",
-];
-const TYRE_INIT_DEPS_MZ: &[&str] = &[
-    "Fz",
-    "tyreModel",
-    "vonSchlippeKinematics",
-    "a",
-    "sigma",
-    "e",
-    "cMalpha",
-    "alphaM",
-    "cvs",
-    "psi0",
-    "y0",
-];
-const TYRE_INIT_DEPS_MS: &[&str] = &[
-    "Fz",
-    "tyreModel",
-    "vonSchlippeKinematics",
-    "a",
-    "sigma",
-    "e",
-    "cFalpha",
-    "cMalpha",
-    "alphaF",
-    "alphaM",
-    "cvs",
-    "psi0",
-    "y0",
-];
+/// What every tyre's loads depend on at t = start, whichever model: the load, the
+/// model choice, the contact geometry and the initial state.
+const CONTACT_DEPENDENCIES: &[&str] = &["Fz", "tyreModel", "a", "sigma", "e", "psi0", "y0"];
+
+/// The inputs and exact parameters an output depends on during initialisation.
+#[derive(Debug, Clone, Copy)]
+pub enum InitialDependencies {
+    Listed(&'static [&'static str]),
+    /// Those of the tyre loads (the side force, the aligning moment or both), over
+    /// every model of the tyre registry.
+    TyreLoads {
+        side_force: bool,
+        aligning_moment: bool,
+    },
+}
+
+impl InitialDependencies {
+    /// The names, in value-reference order for the tyre loads.
+    pub fn names(&self) -> Vec<&'static str> {
+        match *self {
+            InitialDependencies::Listed(names) => names.to_vec(),
+            InitialDependencies::TyreLoads {
+                side_force,
+                aligning_moment,
+            } => {
+                let read_by_a_tyre = |name: &str| {
+                    TyreKind::all().any(|t| {
+                        let e = t.entry();
+                        (side_force && e.side_force_parameters.contains(&name))
+                            || (aligning_moment && e.aligning_moment_parameters.contains(&name))
+                    })
+                };
+                SIGNALS
+                    .iter()
+                    .map(|v| v.name)
+                    .chain(PARAMETERS.iter().map(|p| p.name))
+                    .filter(|&name| CONTACT_DEPENDENCIES.contains(&name) || read_by_a_tyre(name))
+                    .collect()
+            }
+        }
+    }
+}
 
 const fn input(
     name: &'static str,
@@ -243,7 +256,7 @@ const fn input(
             InputId::Speed => INPUT_RANGE,
         }),
         output_dependencies: &[],
-        initial_dependencies: &[],
+        initial_dependencies: InitialDependencies::Listed(&[]),
         binding: Binding::Input(id),
     }
 }
@@ -257,7 +270,7 @@ const fn output(
     display_unit: Option<&'static str>,
     description: &'static str,
     output_dependencies: &'static [&'static str],
-    initial_dependencies: &'static [&'static str],
+    initial_dependencies: InitialDependencies,
 ) -> Variable {
     Variable {
         name,
@@ -304,7 +317,7 @@ const SIGNALS_TABLE: [Variable; 11] = [
         Some("deg"),
         "Yaw (torsion) angle of the gear about the swivel axis",
         &[],
-        &["psi0"],
+        InitialDependencies::Listed(&["psi0"]),
     ),
     output(
         "psiDot",
@@ -314,7 +327,7 @@ const SIGNALS_TABLE: [Variable; 11] = [
         Some("deg/s"),
         "Yaw rate",
         &[],
-        &["psiDot0"],
+        InitialDependencies::Listed(&["psiDot0"]),
     ),
     output(
         "y",
@@ -324,7 +337,7 @@ const SIGNALS_TABLE: [Variable; 11] = [
         None,
         "Lateral tyre deflection at the front contact point (y1)",
         &[],
-        &["y0"],
+        InitialDependencies::Listed(&["y0"]),
     ),
     output(
         "alpha",
@@ -334,7 +347,7 @@ const SIGNALS_TABLE: [Variable; 11] = [
         Some("deg"),
         "Slip angle y1/sigma",
         &[],
-        &["sigma", "y0"],
+        InitialDependencies::Listed(&["sigma", "y0"]),
     ),
     output(
         "Fy",
@@ -344,7 +357,10 @@ const SIGNALS_TABLE: [Variable; 11] = [
         None,
         "Tyre side force",
         &["Fz"],
-        TYRE_INIT_DEPS_FY,
+        InitialDependencies::TyreLoads {
+            side_force: true,
+            aligning_moment: false,
+        },
     ),
     output(
         "Mz",
@@ -354,7 +370,10 @@ const SIGNALS_TABLE: [Variable; 11] = [
         None,
         "Tyre self-aligning moment",
         &["Fz"],
-        TYRE_INIT_DEPS_MZ,
+        InitialDependencies::TyreLoads {
+            side_force: false,
+            aligning_moment: true,
+        },
     ),
     output(
         "Ms",
@@ -364,7 +383,10 @@ const SIGNALS_TABLE: [Variable; 11] = [
         None,
         "Tyre moment about the swivel axis Ms = Mz - e Fy",
         &["Fz"],
-        TYRE_INIT_DEPS_MS,
+        InitialDependencies::TyreLoads {
+            side_force: true,
+            aligning_moment: true,
+        },
     ),
     output(
         "Md",
@@ -374,7 +396,7 @@ const SIGNALS_TABLE: [Variable; 11] = [
         None,
         "Tyre damping moment Md = -(kappa/max(V, vMin)) a^2 cFalpha Fz psiDot",
         &["V", "Fz"],
-        &["V", "Fz", "kappa", "vMin", "a", "cFalpha", "psiDot0"],
+        InitialDependencies::Listed(&["V", "Fz", "kappa", "vMin", "a", "cFalpha", "psiDot0"]),
     ),
     output(
         "s",
@@ -384,7 +406,7 @@ const SIGNALS_TABLE: [Variable; 11] = [
         None,
         "Distance rolled since the start",
         &[],
-        &[],
+        InitialDependencies::Listed(&[]),
     ),
 ];
 
@@ -412,7 +434,7 @@ fn param_variable(index: usize, spec: &'static ParamSpec) -> Variable {
         description: spec.description,
         range: Some(spec.range),
         output_dependencies: &[],
-        initial_dependencies: &[],
+        initial_dependencies: InitialDependencies::Listed(&[]),
         binding: Binding::Param(spec),
     }
 }
@@ -522,7 +544,7 @@ pub fn table_guid() -> String {
                 r.max_inclusive
             )),
             v.output_dependencies,
-            v.initial_dependencies,
+            v.initial_dependencies.names(),
         ));
     }
     let a = fnv1a64(0xcbf2_9ce4_8422_2325, text.as_bytes());
@@ -593,7 +615,7 @@ mod tests {
                 let k = by_name(d).unwrap_or_else(|| panic!("{d}"));
                 assert_eq!(k.causality, Causality::Input, "{} -> {d}", v.name);
             }
-            for d in v.initial_dependencies {
+            for d in v.initial_dependencies.names() {
                 let k = by_name(d).unwrap_or_else(|| panic!("{d}"));
                 assert!(
                     k.causality == Causality::Input || k.initial == Initial::Exact,

@@ -3,17 +3,20 @@
 //! A tyre model turns the gear state into a side force F_y and an aligning moment M_z.
 //! The structure and the stretched-string equation are shared ([`crate::model`]); what
 //! differs between tyre models is here. Adding a model is one new file implementing
-//! [`TyreModel`] plus one line in [`new_tyre`].
+//! [`TyreModel`] plus one row in [`TYRE_MODELS`]; the `tyreModel` parameter, the command
+//! line's `--tyre`, the FMU's documentation and the analysis read the registry.
 
+mod registry;
 mod somieski;
 mod von_schlippe;
 
+pub use registry::{Capabilities, LoadDependence, Memory, TyreEntry, TyreKind, TYRE_MODEL_COUNT};
 pub use somieski::Somieski;
 pub use von_schlippe::{DelayHistory, VonSchlippe};
 
 use crate::codec::{DecodeError, Reader, Writer};
 use crate::integrator::DenseOutput;
-use crate::params::{Parameters, TyreKind};
+use crate::params::Parameters;
 use std::fmt;
 
 /// Which branch of each piecewise load law is in force: bit i is set when switching
@@ -157,10 +160,50 @@ impl Clone for Box<dyn TyreModel> {
     }
 }
 
+/// The tyre registry: one row per model, in `tyreModel` code order.
+pub static TYRE_MODELS: [TyreEntry; 2] = [
+    TyreEntry {
+        code: 1,
+        cli_name: "somieski",
+        aliases: &[],
+        display_name: "Somieski",
+        summary: "nonlinear",
+        description: "saturating side force and half-sine aligning moment of the relaxed slip angle; no memory",
+        equations: "F_y = cFalpha Fz alpha for |alpha| ≤ alphaF, else cFalpha Fz sign(alpha) alphaF; \
+                    M_z = cMalpha Fz (alphaM/π) sin(π alpha/alphaM) for |alpha| ≤ alphaM, else 0.",
+        capabilities: Capabilities {
+            memory: Memory::None,
+            loads_depend_on: LoadDependence::FrontDeflectionOnly,
+            linear_loads: false,
+        },
+        side_force_parameters: &["cFalpha", "alphaF"],
+        aligning_moment_parameters: &["cMalpha", "alphaM"],
+        construct: |p| Box::new(Somieski::new(p)),
+    },
+    TyreEntry {
+        code: 2,
+        cli_name: "von-schlippe",
+        aliases: &["vonschlippe", "von_schlippe"],
+        display_name: "von Schlippe",
+        summary: "stretched string with delay",
+        description: "linear stretched string whose rear contact point follows the front one 2a of travel later",
+        equations: "F_y = cvs (a + sigma)(y1 + y2), M_z = cvs (a²/3 + sigma(a + sigma))(y1 - y2), \
+                    where the rear contact point follows the front one with a delay of 2a of rolled distance \
+                    (not time), so the model stays defined when V varies or reaches 0. vonSchlippeKinematics = 1 \
+                    uses the contact-point signs as published, 2 the kinematically consistent ones (points behind \
+                    the swivel move as −dψ).",
+        capabilities: Capabilities {
+            memory: Memory::TransportDelay,
+            loads_depend_on: LoadDependence::General,
+            linear_loads: true,
+        },
+        side_force_parameters: &["vonSchlippeKinematics", "cvs"],
+        aligning_moment_parameters: &["vonSchlippeKinematics", "cvs"],
+        construct: |_| Box::new(VonSchlippe::default()),
+    },
+];
+
 /// The tyre model selected by the parameters.
 pub fn new_tyre(p: &Parameters) -> Box<dyn TyreModel> {
-    match p.tyre {
-        TyreKind::Somieski => Box::new(Somieski::new(p)),
-        TyreKind::VonSchlippe => Box::new(VonSchlippe::default()),
-    }
+    p.tyre.construct(p)
 }

@@ -168,7 +168,7 @@ fn sine_reduced(x: f64) -> f64 {
 
 impl TyreModel for Somieski {
     fn kind(&self) -> TyreKind {
-        TyreKind::Somieski
+        TyreKind::SOMIESKI
     }
 
     fn configure(&mut self, p: &Parameters) {

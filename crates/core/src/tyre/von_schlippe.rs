@@ -364,7 +364,7 @@ impl VonSchlippe {
 
 impl TyreModel for VonSchlippe {
     fn kind(&self) -> TyreKind {
-        TyreKind::VonSchlippe
+        TyreKind::VON_SCHLIPPE
     }
 
     fn loads(&self, p: &Parameters, x: &ContactState, _regime: Regime) -> TyreLoads {
