@@ -3,10 +3,25 @@
 //! one buffer per row: with `format!` the text took 1.3–1.6 times as long as the
 //! simulation itself (`cargo bench --bench simulate_output` prints the ratio).
 
+use crate::outputs::OutputId;
 use crate::time_history::Sample;
 use std::io::{self, Write};
 
-pub const HEADER: &[u8] = b"time,psi,psiDot,y,alpha,Fy,Mz\n";
+/// The outputs in the CSV, after the time (the command line's published columns).
+const COLUMNS: [OutputId; 6] = [
+    OutputId::Psi,
+    OutputId::PsiDot,
+    OutputId::Y,
+    OutputId::Alpha,
+    OutputId::Fy,
+    OutputId::Mz,
+];
+
+/// `time,psi,psiDot,y,alpha,Fy,Mz` and a newline: the outputs' names.
+pub fn header() -> String {
+    let names: Vec<&str> = COLUMNS.iter().map(|id| id.spec().name).collect();
+    format!("time,{}\n", names.join(","))
+}
 
 /// Formats rows; keeps its buffers between rows.
 #[derive(Default)]
@@ -24,12 +39,10 @@ impl RowWriter {
     }
 
     pub fn write(&mut self, out: &mut dyn Write, s: &Sample) -> io::Result<()> {
-        let o = &s.outputs;
+        let outputs = s.outputs.in_order();
         self.row.clear();
-        for (i, v) in [s.time, o.psi, o.psi_dot, o.y, o.alpha, o.fy, o.mz]
-            .into_iter()
-            .enumerate()
-        {
+        let values = COLUMNS.map(|id| outputs[id as usize]);
+        for (i, v) in std::iter::once(s.time).chain(values).enumerate() {
             if i > 0 {
                 self.row.push(b',');
             }

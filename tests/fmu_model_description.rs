@@ -9,6 +9,8 @@ use std::path::Path;
 fn committed_model_description_is_up_to_date() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription/modelDescription.xml");
     let xml = model_description_xml().expect("generation");
+    // Checked before an update too, so that regenerating cannot bless a renumbering.
+    published_value_references_still_hold(&std::fs::read_to_string(&path).unwrap_or_default());
     if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
         std::fs::write(&path, &xml).expect("write");
     }
@@ -18,6 +20,46 @@ fn committed_model_description_is_up_to_date() {
         "{} is out of date: run UPDATE_MODEL_DESCRIPTION=1 cargo test --test fmu_model_description",
         path.display()
     );
+}
+
+/// Every variable published in `committed` (the committed model description) still
+/// exists under the same name with the same value reference and type: a new variable
+/// gets a new value reference, and none is ever renumbered or reused.
+fn published_value_references_still_hold(committed: &str) {
+    let names = attributes(committed, "ScalarVariable", "name");
+    let vrs = attributes(committed, "ScalarVariable", "valueReference");
+    assert!(
+        names.len() >= 33,
+        "the committed model description lists {} variables",
+        names.len()
+    );
+    for (name, vr) in names.iter().zip(&vrs) {
+        let vr: u32 = vr
+            .parse()
+            .unwrap_or_else(|_| panic!("{name}: valueReference {vr}"));
+        let now = variables::by_name(name)
+            .unwrap_or_else(|| panic!("published variable '{name}' (vr {vr}) was removed"));
+        assert_eq!(now.vr, vr, "published variable '{name}' was renumbered");
+    }
+    for v in variables::all() {
+        if let Some(i) = vrs.iter().position(|r| r == &v.vr.to_string()) {
+            assert_eq!(names[i], v.name, "value reference {} was reused", v.vr);
+        }
+    }
+}
+
+#[test]
+fn a_renumbered_or_reused_value_reference_is_caught() {
+    let xml = model_description_xml().unwrap();
+    let renumbered = xml.replacen(
+        "name=\"sigma\" valueReference=\"103\"",
+        "name=\"sigma\" valueReference=\"150\"",
+        1,
+    );
+    assert_ne!(renumbered, xml, "sigma is published as vr 103");
+    let caught = std::panic::catch_unwind(|| published_value_references_still_hold(&renumbered));
+    assert!(caught.is_err());
+    published_value_references_still_hold(&xml);
 }
 
 /// Reads the attribute `name` of every `<tag ...>` element (a tiny scanner, independent of

@@ -2,7 +2,7 @@ use super::{finite, CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::analysis::plot;
 use nose_gear_shimmy::analysis::time_plot::RunFigure;
-use nose_gear_shimmy::csv_output::{RowWriter, HEADER};
+use nose_gear_shimmy::csv_output::{self, RowWriter};
 use nose_gear_shimmy::params::Parameters;
 use nose_gear_shimmy::time_history::{
     sample_count, simulate_each, RunError, SpeedProfile, DEFAULT_LOAD,
@@ -170,7 +170,7 @@ fn write_csv(
         |s| {
             // Written with the first sample: a run refused before it starts prints nothing.
             if std::mem::take(&mut header) {
-                out.write_all(HEADER).map_err(io)?;
+                out.write_all(csv_output::header().as_bytes()).map_err(io)?;
             }
             if let Some(f) = figure.as_deref_mut() {
                 f.push(s);

@@ -3,6 +3,7 @@
 //!
 //! - [`params`], [`model`], [`tyre`]: the gear, its tyre models and their parameters.
 //! - [`integrator`], [`simulation`]: adaptive time integration with the tyre memory.
+//! - [`outputs`]: what the gear reports, declared once (names, units, value references).
 //! - [`onset`]: the exact shimmy-onset (Hopf) speed from the linearised equations.
 //! - [`time_history`]: sampled runs, as `shimmy simulate` writes them.
 //! - [`codec`]: the little-endian byte format the simulation state serializes to.
@@ -14,6 +15,7 @@ pub mod codec;
 pub mod integrator;
 pub mod model;
 pub mod onset;
+pub mod outputs;
 pub mod params;
 pub mod simulation;
 pub mod time_history;

@@ -208,6 +208,9 @@ impl fmt::Display for Range {
 
 /// One row of the parameter table.
 pub struct ParamSpec {
+    /// The FMU value reference: explicit and stable, never reused (see
+    /// `modelDescription/modelDescription.xml`, where it is published).
+    pub value_reference: u32,
     pub name: &'static str,
     pub unit: &'static str,
     /// Unit shown to people when it differs from the SI unit (angles in degrees).
@@ -271,8 +274,9 @@ impl fmt::Debug for ParamSpec {
 }
 
 macro_rules! real {
-    ($name:literal, $field:ident, $unit:literal, $disp:expr, $tun:ident, $range:expr, $desc:literal) => {
+    ($vr:literal, $name:literal, $field:ident, $unit:literal, $disp:expr, $tun:ident, $range:expr, $desc:literal) => {
         ParamSpec {
+            value_reference: $vr,
             name: $name,
             unit: $unit,
             display_unit: $disp,
@@ -323,11 +327,23 @@ const TYRE_CODES: [CodeName; TYRE_MODEL_COUNT] = {
     codes
 };
 
+// Value references rise with the rows (so they are unique, and the FMU lists its
+// variables in value-reference order) and stay above the inputs' and outputs' (0..99).
+const _: () = {
+    assert!(PARAMETER_TABLE[0].value_reference >= 100);
+    let mut i = 1;
+    while i < PARAMETER_COUNT {
+        assert!(PARAMETER_TABLE[i - 1].value_reference < PARAMETER_TABLE[i].value_reference);
+        i += 1;
+    }
+};
+
 /// Every parameter, in the order the FMU and the documentation list them.
 pub static PARAMETERS: &[ParamSpec] = &PARAMETER_TABLE;
 
 static PARAMETER_TABLE: [ParamSpec; PARAMETER_COUNT] = [
     ParamSpec {
+        value_reference: 100,
         name: "tyreModel",
         unit: "",
         display_unit: None,
@@ -346,6 +362,7 @@ static PARAMETER_TABLE: [ParamSpec; PARAMETER_COUNT] = [
         },
     },
     ParamSpec {
+        value_reference: 101,
         name: "vonSchlippeKinematics",
         unit: "",
         display_unit: None,
@@ -374,26 +391,26 @@ static PARAMETER_TABLE: [ParamSpec; PARAMETER_COUNT] = [
             Ok(())
         },
     },
-    real!("a", a, "m", None, Fixed, Range::closed(MIN_LENGTH, 2.0), "Half contact length of the tyre"),
-    real!("sigma", sigma, "m", None, Fixed, Range::closed(MIN_LENGTH, 5.0), "Tyre relaxation length"),
-    real!("e", e, "m", None, Tunable, Range::closed(-2.0, 2.0), "Caster (mechanical trail)"),
-    real!("c", c, "N.m.s/rad", None, Tunable, Range::non_negative(1e9), "Structural torsional damping"),
-    real!("Iz", iz, "kg.m2", None, Tunable, Range::closed(MIN_INERTIA, 1e9), "Yaw moment of inertia about the swivel axis"),
-    real!("cFalpha", c_f_alpha, "1/rad", None, Tunable, Range::non_negative(1e6), "Side-force slope coefficient c_Falpha"),
-    real!("cMalpha", c_m_alpha, "m/rad", None, Tunable, Range::closed(-1e6, 1e6), "Aligning-moment slope coefficient c_Malpha"),
-    real!("alphaF", alpha_f, "rad", Some("deg"), Tunable, Range { min: MIN_SLIP_ANGLE, max: HALF_PI, min_inclusive: true, max_inclusive: false }, "Somieski side-force saturation slip angle"),
-    real!("alphaM", alpha_m, "rad", Some("deg"), Tunable, Range { min: MIN_SLIP_ANGLE, max: HALF_PI, min_inclusive: true, max_inclusive: false }, "Somieski aligning-moment cut-off slip angle"),
-    real!("cvs", cvs, "N/m2", None, Tunable, Range::non_negative(1e12), "von Schlippe string foundation stiffness c_vs"),
-    real!("b0", b0, "N.m", None, Tunable, Range::closed(-1e12, 1e12), "Torsional stiffness polynomial, constant term"),
-    real!("b1", b1, "N.m/rad", None, Tunable, Range::closed(-1e12, 1e12), "Torsional stiffness polynomial, linear term"),
-    real!("b2", b2, "N.m/rad2", None, Tunable, Range::closed(-1e12, 1e12), "Torsional stiffness polynomial, quadratic term"),
-    real!("b3", b3, "N.m/rad3", None, Tunable, Range::closed(-1e12, 1e12), "Torsional stiffness polynomial, cubic (hardening) term"),
-    real!("kappa", kappa, "1", None, Tunable, Range::non_negative(100.0), "Tyre damping coefficient in M_d = -(kappa/V) a^2 cFalpha Fz psiDot"),
-    real!("vMin", v_min, "m/s", None, Tunable, Range::closed(MIN_V_MIN, 100.0), "Speed below which the tyre damping moment uses vMin instead of V (regularises 1/V at standstill)"),
-    real!("psi0", psi0, "rad", Some("deg"), Fixed, Range::closed(-HALF_PI, HALF_PI), "Initial yaw angle"),
-    real!("psiDot0", psi_dot0, "rad/s", None, Fixed, Range::closed(-1e4, 1e4), "Initial yaw rate"),
-    real!("y0", y0, "m", None, Fixed, Range::closed(-10.0, 10.0), "Initial lateral tyre deflection at the front contact point"),
-    real!("tolerance", tolerance, "1", None, Fixed, Range::closed(1e-14, 1e-2), "Relative error tolerance of the adaptive integrator"),
+    real!(102, "a", a, "m", None, Fixed, Range::closed(MIN_LENGTH, 2.0), "Half contact length of the tyre"),
+    real!(103, "sigma", sigma, "m", None, Fixed, Range::closed(MIN_LENGTH, 5.0), "Tyre relaxation length"),
+    real!(104, "e", e, "m", None, Tunable, Range::closed(-2.0, 2.0), "Caster (mechanical trail)"),
+    real!(105, "c", c, "N.m.s/rad", None, Tunable, Range::non_negative(1e9), "Structural torsional damping"),
+    real!(106, "Iz", iz, "kg.m2", None, Tunable, Range::closed(MIN_INERTIA, 1e9), "Yaw moment of inertia about the swivel axis"),
+    real!(107, "cFalpha", c_f_alpha, "1/rad", None, Tunable, Range::non_negative(1e6), "Side-force slope coefficient c_Falpha"),
+    real!(108, "cMalpha", c_m_alpha, "m/rad", None, Tunable, Range::closed(-1e6, 1e6), "Aligning-moment slope coefficient c_Malpha"),
+    real!(109, "alphaF", alpha_f, "rad", Some("deg"), Tunable, Range { min: MIN_SLIP_ANGLE, max: HALF_PI, min_inclusive: true, max_inclusive: false }, "Somieski side-force saturation slip angle"),
+    real!(110, "alphaM", alpha_m, "rad", Some("deg"), Tunable, Range { min: MIN_SLIP_ANGLE, max: HALF_PI, min_inclusive: true, max_inclusive: false }, "Somieski aligning-moment cut-off slip angle"),
+    real!(111, "cvs", cvs, "N/m2", None, Tunable, Range::non_negative(1e12), "von Schlippe string foundation stiffness c_vs"),
+    real!(112, "b0", b0, "N.m", None, Tunable, Range::closed(-1e12, 1e12), "Torsional stiffness polynomial, constant term"),
+    real!(113, "b1", b1, "N.m/rad", None, Tunable, Range::closed(-1e12, 1e12), "Torsional stiffness polynomial, linear term"),
+    real!(114, "b2", b2, "N.m/rad2", None, Tunable, Range::closed(-1e12, 1e12), "Torsional stiffness polynomial, quadratic term"),
+    real!(115, "b3", b3, "N.m/rad3", None, Tunable, Range::closed(-1e12, 1e12), "Torsional stiffness polynomial, cubic (hardening) term"),
+    real!(116, "kappa", kappa, "1", None, Tunable, Range::non_negative(100.0), "Tyre damping coefficient in M_d = -(kappa/V) a^2 cFalpha Fz psiDot"),
+    real!(117, "vMin", v_min, "m/s", None, Tunable, Range::closed(MIN_V_MIN, 100.0), "Speed below which the tyre damping moment uses vMin instead of V (regularises 1/V at standstill)"),
+    real!(118, "psi0", psi0, "rad", Some("deg"), Fixed, Range::closed(-HALF_PI, HALF_PI), "Initial yaw angle"),
+    real!(119, "psiDot0", psi_dot0, "rad/s", None, Fixed, Range::closed(-1e4, 1e4), "Initial yaw rate"),
+    real!(120, "y0", y0, "m", None, Fixed, Range::closed(-10.0, 10.0), "Initial lateral tyre deflection at the front contact point"),
+    real!(121, "tolerance", tolerance, "1", None, Fixed, Range::closed(1e-14, 1e-2), "Relative error tolerance of the adaptive integrator"),
 ];
 
 /// Why a parameter could not be set.

@@ -106,21 +106,7 @@ impl fmt::Display for StepFailure {
 
 impl std::error::Error for StepFailure {}
 
-/// Quantities users read at the current instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Outputs {
-    pub psi: f64,
-    pub psi_dot: f64,
-    pub y: f64,
-    pub alpha: f64,
-    pub fy: f64,
-    pub mz: f64,
-    pub swivel_moment: f64,
-    pub damping_moment: f64,
-    pub speed: f64,
-    pub load: f64,
-    pub distance: f64,
-}
+pub use crate::outputs::Outputs;
 
 /// How steps are chosen. The defaults are what users get; the alternatives exist to
 /// measure the integrator (convergence order by step halving, the effect of kinks).

@@ -169,20 +169,8 @@ pub fn decode(bytes: &[u8]) -> Result<Core, String> {
         // tyre law that does not match the state): never accept a state whose outputs
         // are not finite.
         let o = sim.outputs();
-        let all = [
-            o.psi,
-            o.psi_dot,
-            o.y,
-            o.alpha,
-            o.fy,
-            o.mz,
-            o.swivel_moment,
-            o.damping_moment,
-            o.speed,
-            o.load,
-            o.distance,
-        ];
-        if !all.iter().all(|v| v.is_finite()) {
+        let all = o.in_order().into_iter().chain([o.speed, o.load]);
+        if !all.into_iter().all(f64::is_finite) {
             return Err("the state's outputs are not finite (inconsistent state)".into());
         }
     }

@@ -21,9 +21,7 @@ use super::fmu_state;
 use super::logging::{Category, Logger};
 use super::state_machine::{allowed, allowed_states, Call, FmuState};
 use super::types::*;
-use super::variables::{
-    self, Binding, Causality, InputId, OutputId, VarType, Variability, Variable,
-};
+use super::variables::{self, Binding, Causality, InputId, VarType, Variability, Variable};
 use shimmy_core::model::Inputs;
 use shimmy_core::params::{find_param, ParamError, Parameters};
 use shimmy_core::simulation::{Outputs, Simulation, StepFailure};
@@ -431,7 +429,7 @@ impl Instance {
             .first()
             .is_some_and(|&vr| variables::output_index(vr).is_some());
         if let (VarType::Real, Some(sim), true) = (t, &self.core.sim, reads_outputs) {
-            let ordered = OutputId::in_order(&sim.outputs());
+            let ordered = sim.outputs().in_order();
             let all_outputs = out.iter_mut().zip(vrs).all(|(value, &vr)| {
                 variables::output_index(vr)
                     .map(|i| *value = ordered[i])
@@ -461,10 +459,10 @@ impl Instance {
         }
         let outputs = match (computed, &self.core.sim, need_outputs) {
             (Some(ordered), _, _) => ordered,
-            (None, _, false) => OutputId::in_order(&Outputs::default()),
-            (None, Some(sim), true) => OutputId::in_order(&sim.outputs()),
+            (None, _, false) => Outputs::default().in_order(),
+            (None, Some(sim), true) => sim.outputs().in_order(),
             (None, None, true) => match self.current_outputs(function) {
-                Ok(o) => OutputId::in_order(&o),
+                Ok(o) => o.in_order(),
                 Err(s) => return s,
             },
         };
@@ -477,7 +475,7 @@ impl Instance {
             if let Some(v) = found {
                 *slot = match v.binding {
                     Binding::Input(id) => self.core.inputs.get(id),
-                    Binding::Output(id) => id.pick_from(&outputs),
+                    Binding::Output(id) => outputs[id as usize],
                     Binding::Param(spec) => (spec.get)(params),
                 };
             }

@@ -362,7 +362,10 @@ pub fn model_description_xml() -> Result<String, String> {
             if matches!(v.initial, Initial::Calculated) {
                 initial_unknowns.push(Unknown {
                     index: i + 1,
-                    dependencies: indices(&vars, &v.initial_dependencies.names())?,
+                    dependencies: indices(
+                        &vars,
+                        &variables::initial_dependency_names(&v.initial_dependencies),
+                    )?,
                 });
             }
         }

@@ -8,10 +8,11 @@
 //! Value references: inputs 0–1, outputs 2–10, parameters 100 + their index in
 //! `PARAMETERS`. They are unique across all types.
 
+use shimmy_core::outputs::OutputSpec;
+pub use shimmy_core::outputs::{InitialDependencies, OutputId, OUTPUTS};
 use shimmy_core::params::{
     ParamSpec, ParamType, Range, Tunability, TyreKind, PARAMETERS, PARAMETER_COUNT,
 };
-use shimmy_core::simulation::Outputs;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
@@ -79,46 +80,6 @@ pub enum InputId {
     Load,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum OutputId {
-    Psi,
-    PsiDot,
-    Y,
-    Alpha,
-    Fy,
-    Mz,
-    Ms,
-    Md,
-    Distance,
-}
-
-impl OutputId {
-    /// The outputs in the order of the variants, so that [`OutputId::pick_from`] indexes
-    /// instead of branching (a get of several outputs otherwise takes an unpredictable
-    /// branch per value).
-    pub fn in_order(o: &Outputs) -> [f64; 9] {
-        [
-            o.psi,
-            o.psi_dot,
-            o.y,
-            o.alpha,
-            o.fy,
-            o.mz,
-            o.swivel_moment,
-            o.damping_moment,
-            o.distance,
-        ]
-    }
-
-    pub fn pick_from(self, ordered: &[f64; 9]) -> f64 {
-        ordered[self as usize]
-    }
-
-    pub fn pick(self, o: &Outputs) -> f64 {
-        self.pick_from(&Self::in_order(o))
-    }
-}
-
 /// What a variable is bound to in the model.
 #[derive(Debug, Clone, Copy)]
 pub enum Binding {
@@ -168,9 +129,6 @@ pub const DEFAULT_SPEED: f64 = 30.0;
 /// Default vertical load on the wheel (N).
 pub const DEFAULT_LOAD: f64 = shimmy_core::time_history::DEFAULT_LOAD;
 
-pub const FIRST_OUTPUT_VR: u32 = 2;
-pub const FIRST_PARAM_VR: u32 = 100;
-
 const INPUT_RANGE: Range = Range {
     min: 0.0,
     max: f64::INFINITY,
@@ -193,41 +151,28 @@ const LOAD_RANGE: Range = Range {
 /// model choice, the contact geometry and the initial state.
 const CONTACT_DEPENDENCIES: &[&str] = &["Fz", "tyreModel", "a", "sigma", "e", "psi0", "y0"];
 
-/// The inputs and exact parameters an output depends on during initialisation.
-#[derive(Debug, Clone, Copy)]
-pub enum InitialDependencies {
-    Listed(&'static [&'static str]),
-    /// Those of the tyre loads (the side force, the aligning moment or both), over
-    /// every model of the tyre registry.
-    TyreLoads {
-        side_force: bool,
-        aligning_moment: bool,
-    },
-}
-
-impl InitialDependencies {
-    /// The names, in value-reference order for the tyre loads.
-    pub fn names(&self) -> Vec<&'static str> {
-        match *self {
-            InitialDependencies::Listed(names) => names.to_vec(),
-            InitialDependencies::TyreLoads {
-                side_force,
-                aligning_moment,
-            } => {
-                let read_by_a_tyre = |name: &str| {
-                    TyreKind::all().any(|t| {
-                        let e = t.entry();
-                        (side_force && e.side_force_parameters.contains(&name))
-                            || (aligning_moment && e.aligning_moment_parameters.contains(&name))
-                    })
-                };
-                SIGNALS
-                    .iter()
-                    .map(|v| v.name)
-                    .chain(PARAMETERS.iter().map(|p| p.name))
-                    .filter(|&name| CONTACT_DEPENDENCIES.contains(&name) || read_by_a_tyre(name))
-                    .collect()
-            }
+/// The names of what an output depends on during initialisation, in value-reference
+/// order for the tyre loads.
+pub fn initial_dependency_names(dependencies: &InitialDependencies) -> Vec<&'static str> {
+    match *dependencies {
+        InitialDependencies::Listed(names) => names.to_vec(),
+        InitialDependencies::TyreLoads {
+            side_force,
+            aligning_moment,
+        } => {
+            let read_by_a_tyre = |name: &str| {
+                TyreKind::all().any(|t| {
+                    let e = t.entry();
+                    (side_force && e.side_force_parameters.contains(&name))
+                        || (aligning_moment && e.aligning_moment_parameters.contains(&name))
+                })
+            };
+            SIGNALS
+                .iter()
+                .map(|v| v.name)
+                .chain(PARAMETERS.iter().map(|p| p.name))
+                .filter(|&name| CONTACT_DEPENDENCIES.contains(&name) || read_by_a_tyre(name))
+                .collect()
         }
     }
 }
@@ -261,163 +206,63 @@ const fn input(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-const fn output(
-    name: &'static str,
-    vr: u32,
-    id: OutputId,
-    unit: &'static str,
-    display_unit: Option<&'static str>,
-    description: &'static str,
-    output_dependencies: &'static [&'static str],
-    initial_dependencies: InitialDependencies,
-) -> Variable {
+const fn output(spec: &'static OutputSpec) -> Variable {
     Variable {
-        name,
-        vr,
+        name: spec.name,
+        vr: spec.value_reference,
         causality: Causality::Output,
         variability: Variability::Continuous,
         initial: Initial::Calculated,
         var_type: VarType::Real,
-        unit: Some(unit),
-        display_unit,
+        unit: Some(spec.unit),
+        display_unit: spec.display_unit,
         start: None,
-        description,
+        description: spec.description,
         range: None,
-        output_dependencies,
-        initial_dependencies,
-        binding: Binding::Output(id),
+        output_dependencies: spec.feedthrough,
+        initial_dependencies: spec.initial_dependencies,
+        binding: Binding::Output(spec.id),
     }
 }
 
+const SIGNAL_COUNT: usize = 2 + OUTPUTS.len();
+
 /// Inputs and outputs, in value-reference order.
-static SIGNALS: [Variable; 11] = SIGNALS_TABLE;
-const SIGNALS_TABLE: [Variable; 11] = [
-    input(
+static SIGNALS: [Variable; SIGNAL_COUNT] = SIGNALS_TABLE;
+const SIGNALS_TABLE: [Variable; SIGNAL_COUNT] = {
+    let speed = input(
         "V",
         0,
         InputId::Speed,
         "m/s",
         DEFAULT_SPEED,
         "Forward (taxi) speed, >= 0",
-    ),
-    input(
+    );
+    let mut table = [speed; SIGNAL_COUNT];
+    table[1] = input(
         "Fz",
         1,
         InputId::Load,
         "N",
         DEFAULT_LOAD,
         "Vertical load on the wheel, >= 0",
-    ),
-    output(
-        "psi",
-        2,
-        OutputId::Psi,
-        "rad",
-        Some("deg"),
-        "Yaw (torsion) angle of the gear about the swivel axis",
-        &[],
-        InitialDependencies::Listed(&["psi0"]),
-    ),
-    output(
-        "psiDot",
-        3,
-        OutputId::PsiDot,
-        "rad/s",
-        Some("deg/s"),
-        "Yaw rate",
-        &[],
-        InitialDependencies::Listed(&["psiDot0"]),
-    ),
-    output(
-        "y",
-        4,
-        OutputId::Y,
-        "m",
-        None,
-        "Lateral tyre deflection at the front contact point (y1)",
-        &[],
-        InitialDependencies::Listed(&["y0"]),
-    ),
-    output(
-        "alpha",
-        5,
-        OutputId::Alpha,
-        "rad",
-        Some("deg"),
-        "Slip angle y1/sigma",
-        &[],
-        InitialDependencies::Listed(&["sigma", "y0"]),
-    ),
-    output(
-        "Fy",
-        6,
-        OutputId::Fy,
-        "N",
-        None,
-        "Tyre side force",
-        &["Fz"],
-        InitialDependencies::TyreLoads {
-            side_force: true,
-            aligning_moment: false,
-        },
-    ),
-    output(
-        "Mz",
-        7,
-        OutputId::Mz,
-        "N.m",
-        None,
-        "Tyre self-aligning moment",
-        &["Fz"],
-        InitialDependencies::TyreLoads {
-            side_force: false,
-            aligning_moment: true,
-        },
-    ),
-    output(
-        "Ms",
-        8,
-        OutputId::Ms,
-        "N.m",
-        None,
-        "Tyre moment about the swivel axis Ms = Mz - e Fy",
-        &["Fz"],
-        InitialDependencies::TyreLoads {
-            side_force: true,
-            aligning_moment: true,
-        },
-    ),
-    output(
-        "Md",
-        9,
-        OutputId::Md,
-        "N.m",
-        None,
-        "Tyre damping moment Md = -(kappa/max(V, vMin)) a^2 cFalpha Fz psiDot",
-        &["V", "Fz"],
-        InitialDependencies::Listed(&["V", "Fz", "kappa", "vMin", "a", "cFalpha", "psiDot0"]),
-    ),
-    output(
-        "s",
-        10,
-        OutputId::Distance,
-        "m",
-        None,
-        "Distance rolled since the start",
-        &[],
-        InitialDependencies::Listed(&[]),
-    ),
-];
+    );
+    let mut i = 0;
+    while i < OUTPUTS.len() {
+        table[2 + i] = output(&OUTPUTS[i]);
+        i += 1;
+    }
+    table
+};
 
-fn param_variable(index: usize, spec: &'static ParamSpec) -> Variable {
+fn param_variable(spec: &'static ParamSpec) -> Variable {
     let unit = match spec.unit {
         "" | "1" => None,
         u => Some(u),
     };
     Variable {
         name: spec.name,
-        vr: FIRST_PARAM_VR + index as u32,
+        vr: spec.value_reference,
         causality: Causality::Parameter,
         variability: match spec.tunability {
             Tunability::Fixed => Variability::Fixed,
@@ -449,7 +294,7 @@ const _: () = {
 };
 
 /// For each signal's value reference, the index of the output it reads in
-/// [`OutputId::in_order`], or `u8::MAX` for an input.
+/// [`Outputs::in_order`], or `u8::MAX` for an input.
 const OUTPUT_OF_SIGNAL: [u8; SIGNALS_TABLE.len()] = {
     let mut table = [u8::MAX; SIGNALS_TABLE.len()];
     let mut vr = 0;
@@ -462,7 +307,7 @@ const OUTPUT_OF_SIGNAL: [u8; SIGNALS_TABLE.len()] = {
     table
 };
 
-/// Where output `vr` is in [`OutputId::in_order`], when `vr` is an output: the hot path
+/// Where output `vr` is in [`Outputs::in_order`], when `vr` is an output: the hot path
 /// of an importer reading its outputs after every step.
 #[inline]
 pub fn output_index(vr: u32) -> Option<usize> {
@@ -478,8 +323,10 @@ pub fn lookup(vr: u32) -> Option<&'static Variable> {
     if (vr as usize) < SIGNALS.len() {
         return SIGNALS.get(vr as usize);
     }
-    let index = vr.checked_sub(FIRST_PARAM_VR)? as usize;
-    parameter_variables().get(index)
+    let parameters = parameter_variables();
+    // The parameters' value references rise with the table (checked in shimmy-core).
+    let index = parameters.binary_search_by_key(&vr, |v| v.vr).ok()?;
+    parameters.get(index)
 }
 
 /// The parameters' rows, built once from `PARAMETERS` (an immutable table: looking a
@@ -487,7 +334,7 @@ pub fn lookup(vr: u32) -> Option<&'static Variable> {
 /// heap, so that unloading the library frees it.
 fn parameter_variables() -> &'static [Variable] {
     static TABLE: std::sync::OnceLock<[Variable; PARAMETER_COUNT]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| std::array::from_fn(|i| param_variable(i, &PARAMETERS[i])))
+    TABLE.get_or_init(|| std::array::from_fn(|i| param_variable(&PARAMETERS[i])))
 }
 
 /// Every variable, in value-reference order (the order of `<ModelVariables>`).
@@ -544,7 +391,7 @@ pub fn table_guid() -> String {
                 r.max_inclusive
             )),
             v.output_dependencies,
-            v.initial_dependencies.names(),
+            initial_dependency_names(&v.initial_dependencies),
         ));
     }
     let a = fnv1a64(0xcbf2_9ce4_8422_2325, text.as_bytes());
@@ -564,37 +411,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn each_output_picks_its_own_field() {
-        let o = Outputs {
-            psi: 1.0,
-            psi_dot: 2.0,
-            y: 3.0,
-            alpha: 4.0,
-            fy: 5.0,
-            mz: 6.0,
-            swivel_moment: 7.0,
-            damping_moment: 8.0,
-            speed: 9.0,
-            load: 10.0,
-            distance: 11.0,
-        };
-        let expected = [
-            (OutputId::Psi, o.psi),
-            (OutputId::PsiDot, o.psi_dot),
-            (OutputId::Y, o.y),
-            (OutputId::Alpha, o.alpha),
-            (OutputId::Fy, o.fy),
-            (OutputId::Mz, o.mz),
-            (OutputId::Ms, o.swivel_moment),
-            (OutputId::Md, o.damping_moment),
-            (OutputId::Distance, o.distance),
-        ];
-        for (id, value) in expected {
-            assert_eq!(id.pick(&o), value, "{id:?}");
-        }
-    }
-
-    #[test]
     fn value_references_are_unique_and_lookup_agrees() {
         let all = all();
         for (i, v) in all.iter().enumerate() {
@@ -605,7 +421,9 @@ mod tests {
             }
         }
         assert!(lookup(11).is_none());
-        assert!(lookup(FIRST_PARAM_VR + PARAMETERS.len() as u32).is_none());
+        let past_the_last = PARAMETERS.iter().map(|p| p.value_reference).max().unwrap() + 1;
+        assert!(lookup(past_the_last).is_none());
+        assert!(lookup(99).is_none());
     }
 
     #[test]
@@ -615,7 +433,7 @@ mod tests {
                 let k = by_name(d).unwrap_or_else(|| panic!("{d}"));
                 assert_eq!(k.causality, Causality::Input, "{} -> {d}", v.name);
             }
-            for d in v.initial_dependencies.names() {
+            for d in initial_dependency_names(&v.initial_dependencies) {
                 let k = by_name(d).unwrap_or_else(|| panic!("{d}"));
                 assert!(
                     k.causality == Causality::Input || k.initial == Initial::Exact,
