@@ -1,5 +1,6 @@
 //! The `shimmy` command line as a user meets it: output formats and refusals.
 
+use nose_gear_shimmy::params::TyreKind;
 use std::process::Command;
 
 fn shimmy(args: &[&str]) -> (i32, String, String) {
@@ -16,6 +17,7 @@ fn shimmy(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn bad_input_exits_non_zero_with_one_line_naming_the_problem() {
+    let unused_tyre_code = format!("tyreModel={}", TyreKind::all().len() + 1);
     let cases: &[(&[&str], &str)] = &[
         (&["simulate", "--speed", "30", "--set", "sigma=-1"], "sigma"),
         (&["simulate", "--speed", "30", "--set", "a=nan"], "'a'"),
@@ -37,7 +39,7 @@ fn bad_input_exits_non_zero_with_one_line_naming_the_problem() {
         (&["hopf", "--set", "Iz=0"], "Iz"),
         (&["hopf", "--set", "alphaF=0"], "alphaF"),
         (&["hopf", "--from", "50", "--to", "10"], "range"),
-        (&["hopf", "--set", "tyreModel=3"], "tyreModel"),
+        (&["hopf", "--set", &unused_tyre_code], "tyreModel"),
     ];
     for (args, needle) in cases {
         let (code, stdout, stderr) = shimmy(args);
@@ -132,9 +134,11 @@ fn both_von_schlippe_sign_conventions_and_the_linear_structure_work() {
 #[test]
 fn simulate_streams_its_samples_so_memory_does_not_grow_with_the_duration() {
     // 1000 s of von Schlippe at 1 ms: a million rows (137 MB of CSV), which held in
-    // memory took 231 MB. Measured on this child alone, by wait4 (which reaps it).
-    #[allow(clippy::zombie_processes)]
-    let child = Command::new(env!("CARGO_BIN_EXE_shimmy"))
+    // memory took 231 MB. Measured as the child's VmHWM (the peak of its own address
+    // space, which exec starts afresh), read until it exits: wait4's ru_maxrss also
+    // counts the pages the child shared with this test process between fork and exec,
+    // which grow with whatever the tests running beside it hold (20-38 MB seen).
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shimmy"))
         .args([
             "simulate",
             "--tyre",
@@ -147,14 +151,24 @@ fn simulate_streams_its_samples_so_memory_does_not_grow_with_the_duration() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .expect("shimmy runs");
-    let pid = child.id() as libc::pid_t;
-    let mut status = 0;
-    // SAFETY: rusage is plain data, filled in by the kernel for this child.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let reaped = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-    assert_eq!(reaped, pid);
-    assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
-    let peak_mb = usage.ru_maxrss as f64 / 1024.0;
+    let status_file = format!("/proc/{}/status", child.id());
+    let mut peak_kb: Option<u64> = None;
+    let status = loop {
+        let hwm = std::fs::read_to_string(&status_file).ok().and_then(|text| {
+            text.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        });
+        if let Some(kb) = hwm {
+            peak_kb = Some(peak_kb.map_or(kb, |p| p.max(kb)));
+        }
+        if let Some(status) = child.try_wait().expect("wait") {
+            break status;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    };
+    assert!(status.success());
+    let peak_mb = peak_kb.expect("VmHWM read at least once") as f64 / 1024.0;
     eprintln!("shimmy simulate, 1000 s: peak RSS {peak_mb:.1} MB");
     assert!(peak_mb < 20.0, "peak RSS {peak_mb:.1} MB");
 }

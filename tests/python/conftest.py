@@ -18,6 +18,21 @@ import struct
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
+def _tyre_codes():
+    """Every `tyreModel` code, from the committed model description (the tyre registry's
+    rows): the suites parametrized by it cover each tyre model the FMU has."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(os.path.join(ROOT, "modelDescription", "modelDescription.xml")).getroot()
+    for v in root.iter("ScalarVariable"):
+        if v.get("name") == "tyreModel":
+            i = v.find("Integer")
+            return list(range(int(i.get("min")), int(i.get("max")) + 1))
+    raise RuntimeError("no tyreModel in modelDescription/modelDescription.xml")
+
+
+TYRE_CODES = _tyre_codes()
+
+
 def fmu_path():
     return os.environ.get("FMU_PATH", os.path.join(ROOT, "fmu", "NoseGearShimmy.fmu"))
 

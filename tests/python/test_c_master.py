@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import build_c_master, parse_master
+from conftest import build_c_master, parse_master, TYRE_CODES
 
 
 @pytest.fixture(scope="module")
@@ -13,7 +13,7 @@ def master(tmp_path_factory):
     return build_c_master(tmp_path_factory.mktemp("cmaster"), "cc")
 
 
-@pytest.mark.parametrize("tyre_model", [1, 2])
+@pytest.mark.parametrize("tyre_model", TYRE_CODES)
 def test_c_master_runs_the_fmu_through_the_official_typedefs(master, so_path, model, fmu, tyre_model):
     speed, duration, step = 30.0, 1.0, 1e-3
     out = subprocess.run([master, so_path, model.guid, str(tyre_model), str(speed), str(duration), str(step)],

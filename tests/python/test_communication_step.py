@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
-from conftest import vrs
+from conftest import vrs, TYRE_CODES
 
 
 def ramp(model, unzipped, tyre_model, h, duration=10.0, grid=0.05):
@@ -33,7 +33,7 @@ def ramp(model, unzipped, tyre_model, h, duration=10.0, grid=0.05):
     return np.array(out)
 
 
-@pytest.mark.parametrize("tyre_model", [1, 2])
+@pytest.mark.parametrize("tyre_model", TYRE_CODES)
 def test_the_ramp_through_onset_does_not_depend_on_the_communication_step(model, unzipped, tyre_model):
     runs = {h: ramp(model, unzipped, tyre_model, h) for h in (1e-3, 1e-2, 5e-2)}
     assert np.abs(runs[1e-3]).max() > 0.3, "the ramp passes onset and a cycle grows"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
-from conftest import vrs
+from conftest import vrs, TYRE_CODES
 
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -59,7 +59,7 @@ def fmpy_psi(model, unzipped, tyre_model):
     return np.array(out)
 
 
-@pytest.mark.parametrize("tyre_model", [1, 2])
+@pytest.mark.parametrize("tyre_model", TYRE_CODES)
 def test_libcosim_runs_the_fmu_and_agrees_with_fmpy_to_the_last_bit(fmu, model, unzipped, tyre_model):
     cosim = libcosim_psi(fmu, model, tyre_model)
     reference = fmpy_psi(model, unzipped, tyre_model)

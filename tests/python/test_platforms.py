@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import ROOT, build_c_master, parse_master
+from conftest import ROOT, build_c_master, parse_master, TYRE_CODES
 from test_binary import FMI2_CS_FUNCTIONS
 
 MAX_GLIBC = (2, 17)
@@ -98,7 +98,7 @@ def run_linux_master(master, library, guid, tyre_model):
     return out.stdout
 
 
-@pytest.mark.parametrize("tyre_model", [1, 2])
+@pytest.mark.parametrize("tyre_model", TYRE_CODES)
 def test_linux64_equals_the_native_build_in_the_c_master(linux_master, so_path, native_library, model, tyre_model):
     packaged = run_linux_master(linux_master, so_path, model.guid, tyre_model)
     native = run_linux_master(linux_master, native_library, model.guid, tyre_model)
@@ -106,7 +106,7 @@ def test_linux64_equals_the_native_build_in_the_c_master(linux_master, so_path, 
     assert parse_master(packaged)["ok"]
 
 
-@pytest.mark.parametrize("tyre_model", [1, 2])
+@pytest.mark.parametrize("tyre_model", TYRE_CODES)
 def test_linux64_equals_the_native_build_in_fmpy(unzipped, native_library, tmp_path, tyre_model):
     native_dir = tmp_path / "native"
     shutil.copytree(unzipped, native_dir)
@@ -169,7 +169,7 @@ def run_windows_master(master, dll, guid, tyre_model, env):
     return out.stdout.replace("\r\n", "\n"), out.stderr
 
 
-@pytest.mark.parametrize("tyre_model", [1, 2])
+@pytest.mark.parametrize("tyre_model", TYRE_CODES)
 def test_win64_under_wine_equals_linux64_to_the_last_bit(windows_master, linux_master, wine_env, dll_path,
                                                          so_path, model, tyre_model):
     windows, log = run_windows_master(windows_master, dll_path, model.guid, tyre_model, wine_env)

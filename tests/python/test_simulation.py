@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import Slave, run_cli, vrs
+from conftest import Slave, run_cli, vrs, TYRE_CODES
 
-TYRES = {1: "somieski", 2: "von-schlippe"}
 COLUMNS = ["psi", "psiDot", "y", "alpha", "Fy", "Mz"]
 # The integrator's default relative tolerance is 3e-9 per step; over a 2 s run of a
 # self-excited oscillation the accepted global error stays orders of magnitude below
@@ -21,7 +20,7 @@ def scale(x):
     return max(np.max(np.abs(x)), 1e-300)
 
 
-@pytest.mark.parametrize("tyre", [1, 2])
+@pytest.mark.parametrize("tyre", TYRE_CODES)
 @pytest.mark.parametrize("speed", [15.0, 30.0])
 def test_fmu_matches_shimmy_simulate(fmu, shimmy, tyre, speed):
     duration, dt = 2.0, 1e-3
@@ -32,7 +31,7 @@ def test_fmu_matches_shimmy_simulate(fmu, shimmy, tyre, speed):
         start_values={"V": speed, "tyreModel": tyre},
         output=COLUMNS,
     )
-    cli = run_cli(shimmy, ["--tyre", TYRES[tyre], "--speed", str(speed), "--duration", str(duration), "--output-interval", str(dt)])
+    cli = run_cli(shimmy, ["--set", f"tyreModel={tyre}", "--speed", str(speed), "--duration", str(duration), "--output-interval", str(dt)])
     assert len(r) == len(cli)
     np.testing.assert_allclose(r["time"], cli["time"], atol=1e-12)
     for c in COLUMNS:
@@ -42,7 +41,7 @@ def test_fmu_matches_shimmy_simulate(fmu, shimmy, tyre, speed):
     assert scale(cli["psi"]) > 1e-3
 
 
-@pytest.mark.parametrize("tyre", [1, 2])
+@pytest.mark.parametrize("tyre", TYRE_CODES)
 def test_results_do_not_depend_on_the_communication_step(fmu, tyre):
     duration = 1.0
     ref = None
@@ -65,13 +64,13 @@ def test_results_do_not_depend_on_the_communication_step(fmu, tyre):
 def hopf_speed(shimmy, tyre):
     """The exact onset speed from `shimmy hopf --json`, if this build has it."""
     try:
-        out = subprocess.run([shimmy, "hopf", "--json", "--tyre", TYRES[tyre]], capture_output=True, text=True, timeout=60)
+        out = subprocess.run([shimmy, "hopf", "--json", "--set", f"tyreModel={tyre}"], capture_output=True, text=True, timeout=60)
         return float(json.loads(out.stdout)["hopf_speed"])
     except Exception:
         return None
 
 
-@pytest.mark.parametrize("tyre", [1, 2])
+@pytest.mark.parametrize("tyre", TYRE_CODES)
 def test_speed_ramp_input_shows_shimmy_onset(fmu, shimmy, tyre):
     duration = 30.0
     t = np.array([0.0, duration])
@@ -101,7 +100,7 @@ def test_speed_ramp_input_shows_shimmy_onset(fmu, shimmy, tyre):
     assert np.allclose(speed[-1], 40.0, atol=1e-6)
 
 
-@pytest.mark.parametrize("tyre", [1, 2])
+@pytest.mark.parametrize("tyre", TYRE_CODES)
 def test_input_derivatives_reproduce_a_continuous_ramp(model, unzipped, shimmy, tyre):
     """A master that passes dV/dt with every step (canInterpolateInputs) gives the FMU the
     exact linear ramp the CLI integrates with --speed-ramp. (Driven through FMU2Slave:
@@ -109,7 +108,7 @@ def test_input_derivatives_reproduce_a_continuous_ramp(model, unzipped, shimmy, 
     for this FMU's 2.)"""
     duration, h = 4.0, 1e-3
     rate = 30.0 / duration
-    cli = run_cli(shimmy, ["--tyre", TYRES[tyre], "--speed-ramp", "10:40", "--duration", str(duration)])
+    cli = run_cli(shimmy, ["--set", f"tyreModel={tyre}", "--speed-ramp", "10:40", "--duration", str(duration)])
     n = len(cli) - 1
     results = {}
     for with_derivative in (True, False):

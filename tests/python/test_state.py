@@ -3,12 +3,12 @@ import threading
 
 import pytest
 
-from conftest import Slave, vrs
+from conftest import Slave, vrs, TYRE_CODES
 
 H = 1e-3
 
 
-@pytest.mark.parametrize("tyre", [1, 2])
+@pytest.mark.parametrize("tyre", TYRE_CODES)
 def test_get_set_state_mid_run_is_bit_identical(model, unzipped, tyre):
     s = Slave(model, unzipped, reals={"V": 30.0}, ints={"tyreModel": tyre})
     s.run(300, H)
@@ -25,7 +25,7 @@ def test_get_set_state_mid_run_is_bit_identical(model, unzipped, tyre):
     s.close()
 
 
-@pytest.mark.parametrize("tyre", [1, 2])
+@pytest.mark.parametrize("tyre", TYRE_CODES)
 def test_serialize_deserialize_mid_run_is_bit_identical(model, unzipped, tyre):
     a = Slave(model, unzipped, name="a", reals={"V": 30.0}, ints={"tyreModel": tyre})
     a.run(300, H)
@@ -36,7 +36,7 @@ def test_serialize_deserialize_mid_run_is_bit_identical(model, unzipped, tyre):
     uninterrupted = a.run(500, H)
     assert bytes(blob[:4]) == b"NGS1"
     # A different instance, deliberately set up differently, continues from the blob.
-    b = Slave(model, unzipped, name="b", reals={"V": 5.0}, ints={"tyreModel": 3 - tyre})
+    b = Slave(model, unzipped, name="b", reals={"V": 5.0}, ints={"tyreModel": TYRE_CODES[(TYRE_CODES.index(tyre) + 1) % len(TYRE_CODES)]})
     restored = b.fmu.deSerializeFMUstate(blob)
     b.fmu.setFMUstate(restored)
     b.fmu.freeFMUstate(restored)
