@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="NoseGearShimmy" guid="{d92ad4ba-6b18-e858-dfb8-6429ebbc8d8f}" description="Aircraft nose-landing-gear shimmy: torsional gear with Somieski or von Schlippe tyre" version="0.1.0" generationTool="nose-gear-shimmy 0.1.0" generationDateAndTime="2026-01-01T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="NoseGearShimmy" guid="{2965fb11-11f6-67d6-d281-f322cf724905}" description="Aircraft nose-landing-gear shimmy: torsional gear with Somieski, von Schlippe or Magic Formula tyre" version="0.1.0" generationTool="nose-gear-shimmy 0.1.0" generationDateAndTime="2026-01-01T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="NoseGearShimmy" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m/s">
@@ -90,8 +90,8 @@
     <ScalarVariable name="s" valueReference="10" description="Distance rolled since the start" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="tyreModel" valueReference="100" description="Tyre model: 1 = Somieski (nonlinear), 2 = von Schlippe (stretched string with delay)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="2" start="1"/>
+    <ScalarVariable name="tyreModel" valueReference="100" description="Tyre model: 1 = Somieski (nonlinear), 2 = von Schlippe (stretched string with delay), 3 = Magic Formula (Pacejka, smooth)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="vonSchlippeKinematics" valueReference="101" description="von Schlippe contact-point signs: 1 = as published, 2 = kinematically consistent" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
@@ -156,6 +156,18 @@
     <ScalarVariable name="tolerance" valueReference="121" description="Relative error tolerance of the adaptive integrator" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.00000000000001" max="0.01" start="0.000000003"/>
     </ScalarVariable>
+    <ScalarVariable name="mfCy" valueReference="122" description="Magic Formula side-force shape factor C_y (peak c_Falpha Fz alphaF and slope c_Falpha Fz are kept)" causality="parameter" variability="tunable" initial="exact">
+      <Real min="1" max="2" start="1.3"/>
+    </ScalarVariable>
+    <ScalarVariable name="mfEy" valueReference="123" description="Magic Formula side-force curvature factor E_y" causality="parameter" variability="tunable" initial="exact">
+      <Real min="-10" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="mfCz" valueReference="124" description="Magic Formula aligning-moment shape factor C_z (peak c_Malpha Fz alphaM/pi and slope c_Malpha Fz are kept)" causality="parameter" variability="tunable" initial="exact">
+      <Real min="1" max="3" start="2.4"/>
+    </ScalarVariable>
+    <ScalarVariable name="mfEz" valueReference="125" description="Magic Formula aligning-moment curvature factor E_z" causality="parameter" variability="tunable" initial="exact">
+      <Real min="-10" max="1" start="0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -174,9 +186,9 @@
       <Unknown index="4" dependencies="31"/>
       <Unknown index="5" dependencies="32"/>
       <Unknown index="6" dependencies="15 32"/>
-      <Unknown index="7" dependencies="2 12 13 14 15 16 19 21 23 30 32"/>
-      <Unknown index="8" dependencies="2 12 13 14 15 16 20 22 23 30 32"/>
-      <Unknown index="9" dependencies="2 12 13 14 15 16 19 20 21 22 23 30 32"/>
+      <Unknown index="7" dependencies="2 12 13 14 15 16 19 21 23 30 32 34 35"/>
+      <Unknown index="8" dependencies="2 12 13 14 15 16 20 22 23 30 32 36 37"/>
+      <Unknown index="9" dependencies="2 12 13 14 15 16 19 20 21 22 23 30 32 34 35 36 37"/>
       <Unknown index="10" dependencies="1 2 14 19 28 29 31"/>
       <Unknown index="11" dependencies=""/>
     </InitialUnknowns>

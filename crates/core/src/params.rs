@@ -76,6 +76,12 @@ pub struct Parameters {
     pub y0: f64,
     /// Relative error tolerance of the adaptive integrator.
     pub tolerance: f64,
+    /// Magic Formula shape factors C and curvature factors E of the side force (y) and
+    /// the aligning moment (z).
+    pub mf_cy: f64,
+    pub mf_ey: f64,
+    pub mf_cz: f64,
+    pub mf_ez: f64,
 }
 
 /// Default initial yaw angle: a 1° disturbance, so a bare simulation shows the dynamics.
@@ -106,6 +112,10 @@ impl Default for Parameters {
             psi_dot0: 0.0,
             y0: 0.0,
             tolerance: 3e-9,
+            mf_cy: 1.3,
+            mf_ey: 0.0,
+            mf_cz: 2.4,
+            mf_ez: 0.0,
         }
     }
 }
@@ -306,7 +316,7 @@ const MIN_SLIP_ANGLE: f64 = 1e-4;
 const MIN_V_MIN: f64 = 1e-3;
 
 /// Number of parameters (fixed at compile time so tables built from them need no heap).
-pub const PARAMETER_COUNT: usize = 22;
+pub const PARAMETER_COUNT: usize = 26;
 
 /// The `tyreModel` codes, from the tyre registry.
 const TYRE_CODES: [CodeName; TYRE_MODEL_COUNT] = {
@@ -411,6 +421,10 @@ static PARAMETER_TABLE: [ParamSpec; PARAMETER_COUNT] = [
     real!(119, "psiDot0", psi_dot0, "rad/s", None, Fixed, Range::closed(-1e4, 1e4), "Initial yaw rate"),
     real!(120, "y0", y0, "m", None, Fixed, Range::closed(-10.0, 10.0), "Initial lateral tyre deflection at the front contact point"),
     real!(121, "tolerance", tolerance, "1", None, Fixed, Range::closed(1e-14, 1e-2), "Relative error tolerance of the adaptive integrator"),
+    real!(122, "mfCy", mf_cy, "1", None, Tunable, Range::closed(1.0, 2.0), "Magic Formula side-force shape factor C_y (peak c_Falpha Fz alphaF and slope c_Falpha Fz are kept)"),
+    real!(123, "mfEy", mf_ey, "1", None, Tunable, Range::closed(-10.0, 1.0), "Magic Formula side-force curvature factor E_y"),
+    real!(124, "mfCz", mf_cz, "1", None, Tunable, Range::closed(1.0, 3.0), "Magic Formula aligning-moment shape factor C_z (peak c_Malpha Fz alphaM/pi and slope c_Malpha Fz are kept)"),
+    real!(125, "mfEz", mf_ez, "1", None, Tunable, Range::closed(-10.0, 1.0), "Magic Formula aligning-moment curvature factor E_z"),
 ];
 
 /// Why a parameter could not be set.

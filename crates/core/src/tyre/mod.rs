@@ -6,10 +6,12 @@
 //! [`TyreModel`] plus one row in [`TYRE_MODELS`]; the `tyreModel` parameter, the command
 //! line's `--tyre`, the FMU's documentation and the analysis read the registry.
 
+mod magic_formula;
 mod registry;
 mod somieski;
 mod von_schlippe;
 
+pub use magic_formula::MagicFormula;
 pub use registry::{Capabilities, LoadDependence, Memory, TyreEntry, TyreKind, TYRE_MODEL_COUNT};
 pub use somieski::Somieski;
 pub use von_schlippe::{DelayHistory, VonSchlippe};
@@ -161,7 +163,7 @@ impl Clone for Box<dyn TyreModel> {
 }
 
 /// The tyre registry: one row per model, in `tyreModel` code order.
-pub static TYRE_MODELS: [TyreEntry; 2] = [
+pub static TYRE_MODELS: [TyreEntry; 3] = [
     TyreEntry {
         code: 1,
         cli_name: "somieski",
@@ -200,6 +202,27 @@ pub static TYRE_MODELS: [TyreEntry; 2] = [
         side_force_parameters: &["vonSchlippeKinematics", "cvs"],
         aligning_moment_parameters: &["vonSchlippeKinematics", "cvs"],
         construct: |_| Box::new(VonSchlippe::default()),
+    },
+    TyreEntry {
+        code: 3,
+        cli_name: "magic-formula",
+        aliases: &["pacejka", "magic_formula"],
+        display_name: "Magic Formula",
+        summary: "Pacejka, smooth",
+        description: "Pacejka's Magic Formula side force and aligning moment of the relaxed slip angle, with Somieski's slopes and peaks; no memory",
+        equations: "F_y = Fz cFalpha alphaF sin(C_y atan(B_y alpha - E_y (B_y alpha - atan(B_y alpha)))), \
+                    B_y = 1/(C_y alphaF); M_z = Fz cMalpha (alphaM/π) sin(C_z atan(B_z alpha - E_z (B_z alpha - \
+                    atan(B_z alpha)))), B_z = π/(C_z alphaM) (Pacejka, Tyre and Vehicle Dynamics, eq. 4.49): \
+                    the slopes at alpha = 0 and the peaks are Somieski's, the shape at large slip is the formula's; \
+                    C_y, E_y, C_z, E_z are mfCy, mfEy, mfCz, mfEz.",
+        capabilities: Capabilities {
+            memory: Memory::None,
+            loads_depend_on: LoadDependence::FrontDeflectionOnly,
+            linear_loads: false,
+        },
+        side_force_parameters: &["cFalpha", "alphaF", "mfCy", "mfEy"],
+        aligning_moment_parameters: &["cMalpha", "alphaM", "mfCz", "mfEz"],
+        construct: |p| Box::new(MagicFormula::new(p)),
     },
 ];
 

@@ -1,0 +1,201 @@
+//! Pacejka's Magic Formula for the side force and the aligning moment, of the relaxed
+//! slip angle α = y₁/σ. No memory.
+//!
+//! The sine version of the formula (H. B. Pacejka, *Tyre and Vehicle Dynamics*, 2nd ed.,
+//! Butterworth-Heinemann 2006, § 4.3.2, eq. (4.49), without the shifts S_H and S_V of a
+//! straight-running symmetric tyre):
+//!
+//! ```text
+//! y(x) = D sin(C arctan(B x − E (B x − arctan(B x)))),    x = α
+//! ```
+//!
+//! with peak factor D, shape factor C, stiffness factor B = K/(C D) for the slope K at
+//! the origin, and curvature factor E (≤ 1). The coefficients are tied to the gear's
+//! parameters so that this tyre and Somieski's share their linearisation and their
+//! peaks, and differ only in the shape at large slip:
+//!
+//! - side force: K_y = c_Fα F_z, D_y = c_Fα F_z α_F (Somieski's saturated force),
+//!   so B_y = 1/(C_y α_F); C_y and E_y are `mfCy`, `mfEy`;
+//! - aligning moment: K_z = c_Mα F_z, D_z = c_Mα F_z α_M/π (Somieski's peak moment),
+//!   so B_z = π/(C_z α_M); C_z and E_z are `mfCz`, `mfEz`.
+
+use super::{ContactState, MomentExpansion, Regime, TyreKind, TyreLoads, TyreModel};
+use crate::params::Parameters;
+// libm's, not the C library's: the FMU's results must not depend on the platform.
+use libm::{atan, sin};
+use std::f64::consts::PI;
+
+const KIND: TyreKind = TyreKind::registered("magic-formula");
+
+/// One Magic Formula curve per unit of vertical load.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Curve {
+    stiffness: f64,
+    shape: f64,
+    peak_per_load: f64,
+    curvature: f64,
+}
+
+/// A function's value and first three derivatives at a point.
+type Jet = [f64; 4];
+
+impl Curve {
+    fn value(&self, x: f64) -> f64 {
+        let bx = self.stiffness * x;
+        let phase = self.shape * atan(bx - self.curvature * (bx - atan(bx)));
+        self.peak_per_load * sin(phase)
+    }
+
+    /// The value and derivatives in x, by the chain rule through each stage (Faà di
+    /// Bruno to third order): for the onset analysis's expansion of the moment.
+    fn jet(&self, x: f64) -> Jet {
+        let (b, c, e) = (self.stiffness, self.shape, self.curvature);
+        let bx = b * x;
+        let u: Jet = [bx, b, 0.0, 0.0];
+        let inner = compose(&u, atan_derivatives(bx));
+        // v = B x − E (B x − arctan(B x)) = (1 − E) B x + E arctan(B x)
+        let mut v: Jet = std::array::from_fn(|k| (1.0 - e) * u[k] + e * inner[k]);
+        // The value as `value` rounds it, so that the jet's value is the load's.
+        v[0] = bx - e * (bx - atan(bx));
+        let w = compose(&v, atan_derivatives(v[0]));
+        let phase: Jet = w.map(|d| c * d);
+        let (s, co) = (sin(phase[0]), libm::cos(phase[0]));
+        compose(&phase, [s, co, -s, -co]).map(|d| self.peak_per_load * d)
+    }
+}
+
+/// arctan and its first three derivatives at z.
+fn atan_derivatives(z: f64) -> Jet {
+    let q = 1.0 / (1.0 + z * z);
+    [
+        atan(z),
+        q,
+        -2.0 * z * q * q,
+        (6.0 * z * z - 2.0) * q * q * q,
+    ]
+}
+
+/// Derivatives of φ(f(x)) from those of f (`inner`) and of φ at f(x) (`outer`).
+fn compose(inner: &Jet, outer: Jet) -> Jet {
+    let [_, f1, f2, f3] = *inner;
+    [
+        outer[0],
+        outer[1] * f1,
+        outer[1] * f2 + outer[2] * f1 * f1,
+        outer[1] * f3 + 3.0 * outer[2] * f1 * f2 + outer[3] * f1 * f1 * f1,
+    ]
+}
+
+/// The two curves, worked out from the parameters when they are set.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MagicFormula {
+    inverse_sigma: f64,
+    side_force: Curve,
+    aligning_moment: Curve,
+}
+
+impl MagicFormula {
+    pub fn new(p: &Parameters) -> Self {
+        let mut tyre = MagicFormula::default();
+        tyre.configure(p);
+        tyre
+    }
+}
+
+impl TyreModel for MagicFormula {
+    fn kind(&self) -> TyreKind {
+        KIND
+    }
+
+    fn configure(&mut self, p: &Parameters) {
+        self.inverse_sigma = 1.0 / p.sigma;
+        self.side_force = Curve {
+            stiffness: 1.0 / (p.mf_cy * p.alpha_f),
+            shape: p.mf_cy,
+            peak_per_load: p.c_f_alpha * p.alpha_f,
+            curvature: p.mf_ey,
+        };
+        self.aligning_moment = Curve {
+            stiffness: PI / (p.mf_cz * p.alpha_m),
+            shape: p.mf_cz,
+            peak_per_load: p.c_m_alpha * p.alpha_m / PI,
+            curvature: p.mf_ez,
+        };
+    }
+
+    fn loads(&self, _p: &Parameters, x: &ContactState, _regime: Regime) -> TyreLoads {
+        let alpha = x.y1 * self.inverse_sigma;
+        TyreLoads {
+            fy: x.fz * self.side_force.value(alpha),
+            mz: x.fz * self.aligning_moment.value(alpha),
+        }
+    }
+
+    fn steady_moment(&self, p: &Parameters, psi: f64, fz: f64) -> f64 {
+        // Settled string: y₁ = σψ, so α = ψ.
+        let tyre = MagicFormula::new(p);
+        let loads = TyreLoads {
+            fy: fz * tyre.side_force.value(psi),
+            mz: fz * tyre.aligning_moment.value(psi),
+        };
+        loads.swivel_moment(p.e)
+    }
+
+    fn moment_expansion(&self, p: &Parameters, psi_eq: f64, fz: f64) -> MomentExpansion {
+        let tyre = MagicFormula::new(p);
+        let fy = tyre.side_force.jet(psi_eq);
+        let mz = tyre.aligning_moment.jet(psi_eq);
+        // M_s = M_z − e F_y in α; each α-derivative brings 1/σ in y₁.
+        let ms = |k: usize| fz * (mz[k] - p.e * fy[k]) * tyre.inverse_sigma.powi(k as i32);
+        MomentExpansion {
+            d_psi: 0.0,
+            d_y1: ms(1),
+            d2_y1: ms(2),
+            d3_y1: ms(3),
+            delayed: None,
+        }
+    }
+
+    fn clone_box(&self) -> Box<dyn TyreModel> {
+        Box::new(*self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_jet_matches_finite_differences_of_the_curve() {
+        let curve = Curve {
+            stiffness: 7.3,
+            shape: 1.4,
+            peak_per_load: 1.7,
+            curvature: -0.6,
+        };
+        // Central differences, Richardson-extrapolated (error O(h⁴)).
+        let central = |x: f64, h: f64| {
+            let f = |k: f64| curve.value(x + k * h);
+            [
+                (f(1.0) - f(-1.0)) / (2.0 * h),
+                (f(1.0) - 2.0 * f(0.0) + f(-1.0)) / (h * h),
+                (f(2.0) - 2.0 * f(1.0) + 2.0 * f(-1.0) - f(-2.0)) / (2.0 * h * h * h),
+            ]
+        };
+        for x in [-0.3, -0.02, 0.0, 0.05, 0.4] {
+            let j = curve.jet(x);
+            assert_eq!(j[0], curve.value(x));
+            let (coarse, fine) = (central(x, 2e-3), central(x, 1e-3));
+            for k in 0..3 {
+                let d = (4.0 * fine[k] - coarse[k]) / 3.0;
+                let scale = 1.0 + d.abs();
+                assert!(
+                    (j[k + 1] - d).abs() < 1e-4 * scale,
+                    "x = {x}, derivative {}: {} against {d}",
+                    k + 1,
+                    j[k + 1]
+                );
+            }
+        }
+    }
+}
