@@ -1,8 +1,9 @@
 //! The committed `modelDescription/modelDescription.xml` must equal what the variable
 //! table generates. Regenerate with `UPDATE_MODEL_DESCRIPTION=1 cargo test`.
 
+use nose_gear_shimmy::fmi::gear;
 use nose_gear_shimmy::fmi::model_description::{model_description_xml, UNITS};
-use nose_gear_shimmy::fmi::variables::{self, Causality};
+use nose_gear_shimmy::fmi::variables::Causality;
 use std::path::Path;
 
 #[test]
@@ -37,11 +38,11 @@ fn published_value_references_still_hold(committed: &str) {
         let vr: u32 = vr
             .parse()
             .unwrap_or_else(|_| panic!("{name}: valueReference {vr}"));
-        let now = variables::by_name(name)
+        let now = gear::by_name(name)
             .unwrap_or_else(|| panic!("published variable '{name}' (vr {vr}) was removed"));
         assert_eq!(now.vr, vr, "published variable '{name}' was renumbered");
     }
-    for v in variables::all() {
+    for v in gear::all() {
         if let Some(i) = vrs.iter().position(|r| r == &v.vr.to_string()) {
             assert_eq!(names[i], v.name, "value reference {} was reused", v.vr);
         }
@@ -119,7 +120,7 @@ fn model_structure_lists_exactly_the_outputs_in_order() {
 #[test]
 fn every_unit_is_declared_and_every_input_has_a_start() {
     let xml = model_description_xml().unwrap();
-    for v in variables::all() {
+    for v in gear::all() {
         if let Some(u) = v.unit {
             assert!(UNITS.iter().any(|(n, _)| *n == u), "{u}");
             assert!(xml.contains(&format!("<Unit name=\"{u}\">")), "{u}");

@@ -229,7 +229,7 @@ fn entry_names_are_checked() {
 
 #[test]
 fn the_documentation_states_the_dostep_work_budget_the_fmu_applies() {
-    use nose_gear_shimmy::fmi::instance::{
+    use nose_gear_shimmy::fmi::gear::{
         dostep_evaluation_budget, DOSTEP_EVALUATIONS_PER_SECOND, DOSTEP_MIN_EVALUATIONS,
     };
     let html = nose_gear_shimmy::packaging::documentation_html(&[]);

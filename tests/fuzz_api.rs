@@ -36,8 +36,10 @@ mod reliability_support;
 
 use nose_gear_shimmy::fmi::api::*;
 use nose_gear_shimmy::fmi::fmu_state;
+use nose_gear_shimmy::fmi::gear::{self, Gear};
 use nose_gear_shimmy::fmi::instance::Instance;
 use nose_gear_shimmy::fmi::logging::Category;
+use nose_gear_shimmy::fmi::model::FmuModel;
 use nose_gear_shimmy::fmi::state_machine::FmuState;
 use nose_gear_shimmy::fmi::types::*;
 use nose_gear_shimmy::fmi::variables::{self, fnv1a64, Causality, VarType, Variability};
@@ -225,7 +227,7 @@ impl Model {
             stop: None,
         }
     }
-    fn from_core(inst: &Instance) -> Model {
+    fn from_core(inst: &Instance<Gear>) -> Model {
         Model {
             s: from_impl(inst.core.state),
             t: inst.core.time,
@@ -300,7 +302,7 @@ struct World {
 }
 
 fn observe(c: fmi2Component) -> (Vec<u8>, [bool; 5]) {
-    let inst = unsafe { &*(c as *const Instance) };
+    let inst = unsafe { &*(c as *const Instance<Gear>) };
     let cats = [
         Category::Events,
         Category::StatusWarning,
@@ -314,8 +316,8 @@ fn observe(c: fmi2Component) -> (Vec<u8>, [bool; 5]) {
     )
 }
 
-fn inst_ref<'a>(c: fmi2Component) -> &'a Instance {
-    unsafe { &*(c as *const Instance) }
+fn inst_ref<'a>(c: fmi2Component) -> &'a Instance<Gear> {
+    unsafe { &*(c as *const Instance<Gear>) }
 }
 
 fn status_text(s: fmi2Status) -> &'static str {
@@ -468,12 +470,12 @@ impl World {
     }
 
     fn vr_pool(&mut self, want: Option<VarType>) -> u32 {
-        let all = variables::all();
+        let all = gear::all();
         if self.rng.chance(0.12) {
             return *self.rng.pick(&REAL_VRS_EXTRA);
         }
         loop {
-            let v = self.rng.pick(&all);
+            let v = self.rng.pick(all);
             if want.is_none_or(|t| t == v.var_type) || self.rng.chance(0.1) {
                 return v.vr;
             }
@@ -890,7 +892,7 @@ impl World {
                     match want {
                         Some(t) => {
                             for &vr in &vrs[..nvr.min(vrs.len())] {
-                                args_ok &= variables::lookup(vr).is_some_and(|v| v.var_type == t);
+                                args_ok &= gear::lookup(vr).is_some_and(|v| v.var_type == t);
                             }
                         }
                         None => args_ok &= nvr == 0,
@@ -968,7 +970,7 @@ impl World {
                     let vrs: Vec<u32> = (0..n).map(|_| self.vr_pool(want)).collect();
                     let mut values: Vec<f64> = Vec::with_capacity(n);
                     for &vr in &vrs {
-                        let x = match variables::lookup(vr) {
+                        let x = match gear::lookup(vr) {
                             Some(v) => self.value_for(v),
                             None => self.hostile_real(),
                         };
@@ -996,7 +998,7 @@ impl World {
                                 } else {
                                     values[i]
                                 };
-                                match variables::lookup(vr) {
+                                match gear::lookup(vr) {
                                     Some(v) if v.var_type == t => {
                                         args_ok &= value_ok(v, x);
                                         settable_all &= state.is_some_and(|s| settable(v, s));
@@ -1260,7 +1262,7 @@ impl World {
                         } else {
                             Causality::Output
                         };
-                        args_ok &= variables::lookup(vrs[i])
+                        args_ok &= gear::lookup(vrs[i])
                             .is_some_and(|v| v.causality == want && v.var_type == VarType::Real)
                             && orders[i] == 1;
                         if input {
@@ -1291,14 +1293,14 @@ impl World {
                     let overflow = !input
                         && st == fmi2Error
                         && target.is_some_and(|_| {
-                            let Some(sim) = inst_ref(c).core.sim.as_ref() else {
+                            let Some(sim) = inst_ref(c).core.model.simulation() else {
                                 return false;
                             };
-                            let d = sim.output_derivatives();
+                            let d = sim.output_derivatives().in_order();
                             vrs.iter().take(nvr).any(|&vr| {
                                 matches!(
-                                    variables::lookup(vr).map(|v| v.binding),
-                                    Some(variables::Binding::Output(id)) if !id.pick(&d).is_finite()
+                                    gear::lookup(vr).map(|v| v.binding),
+                                    Some(variables::Binding::Output(i)) if !d[i].is_finite()
                                 )
                             })
                         });
@@ -1528,7 +1530,7 @@ impl World {
             let n = self.rng.below(300);
             let mut b: Vec<u8> = (0..n).map(|_| self.rng.next_u64() as u8).collect();
             if n >= 4 && self.rng.chance(0.5) {
-                b[..4].copy_from_slice(fmu_state::MAGIC);
+                b[..4].copy_from_slice(&Gear::info().state_magic);
             }
             return (b, None, true);
         }

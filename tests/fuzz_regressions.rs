@@ -4,6 +4,7 @@
 mod reliability_support;
 
 use nose_gear_shimmy::fmi::api::*;
+use nose_gear_shimmy::fmi::gear;
 use nose_gear_shimmy::fmi::types::*;
 use reliability_support::*;
 
@@ -30,7 +31,7 @@ fn a_huge_load_is_refused_instead_of_giving_nan_outputs() {
 }
 
 fn vr(name: &str) -> u32 {
-    nose_gear_shimmy::fmi::variables::by_name(name).unwrap().vr
+    nose_gear_shimmy::fmi::gear::by_name(name).unwrap().vr
 }
 
 /// A Somieski run whose slip angle is inside ±alphaM (default 10°) after a few steps.
@@ -323,7 +324,7 @@ fn divisor_parameters_have_a_positive_minimum() {
 /// is checked: deterministic, no timing flakiness.
 #[test]
 fn a_hopeless_dostep_ends_in_discard_at_its_work_budget() {
-    use nose_gear_shimmy::fmi::instance::dostep_evaluation_budget;
+    use nose_gear_shimmy::fmi::gear::dostep_evaluation_budget;
     let h = 0.001;
     for (what, extreme) in [
         ("b1", &[("b1", -1e12), ("Iz", 1e-6)][..]),
@@ -359,9 +360,15 @@ fn a_hopeless_dostep_ends_in_discard_at_its_work_budget() {
                 }
                 let before = u.serialized();
                 let evaluations = |u: &Unit| {
-                    let inst =
-                        unsafe { &*(u.c as *const nose_gear_shimmy::fmi::instance::Instance) };
-                    inst.core.sim.as_ref().unwrap().stats().rhs_evaluations
+                    let inst = unsafe {
+                        &*(u.c as *const nose_gear_shimmy::fmi::instance::Instance<gear::Gear>)
+                    };
+                    inst.core
+                        .model
+                        .simulation()
+                        .unwrap()
+                        .stats()
+                        .rhs_evaluations
                 };
                 let used_before = evaluations(&u);
 

@@ -10,7 +10,7 @@ use library::LibraryInfo;
 
 use shimmy_core::params::TyreKind;
 use shimmy_fmu::model_description::model_description_xml;
-use shimmy_fmu::variables::{self, Causality, VarType};
+use shimmy_fmu::variables::{Causality, VarType};
 use shimmy_fmu::MODEL_IDENTIFIER;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -203,7 +203,7 @@ fn tyres_html() -> String {
 /// the binaries the FMU carries, as [`library::inspect`] read them.
 pub fn documentation_html(platforms: &[LibraryInfo]) -> String {
     let mut rows = String::new();
-    for v in variables::all() {
+    for v in shimmy_fmu::gear::all() {
         let start = match (v.start, v.var_type) {
             (Some(s), VarType::Integer) => format!("{}", s as i64),
             (Some(s), VarType::Real) => number(s),
@@ -231,8 +231,8 @@ pub fn documentation_html(platforms: &[LibraryInfo]) -> String {
             html_escape(&v.full_description())
         ));
     }
-    let outputs: Vec<&str> = variables::all()
-        .into_iter()
+    let outputs: Vec<&str> = shimmy_fmu::gear::all()
+        .iter()
         .filter(|v| v.causality == Causality::Output)
         .map(|v| v.name)
         .collect();
@@ -326,8 +326,8 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
 "#,
         id = MODEL_IDENTIFIER,
         guid = shimmy_fmu::guid(),
-        budget_min = shimmy_fmu::instance::DOSTEP_MIN_EVALUATIONS,
-        budget_rate = shimmy_fmu::instance::DOSTEP_EVALUATIONS_PER_SECOND,
+        budget_min = shimmy_fmu::gear::DOSTEP_MIN_EVALUATIONS,
+        budget_rate = shimmy_fmu::gear::DOSTEP_EVALUATIONS_PER_SECOND,
         outs = outputs
             .iter()
             .map(|o| format!("<code>{o}</code>"))

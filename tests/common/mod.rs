@@ -69,7 +69,7 @@ pub const PSI: u32 = 2;
 pub const OUTPUTS: [u32; 9] = [2, 3, 4, 5, 6, 7, 8, 9, 10];
 
 pub fn vr_of(name: &str) -> u32 {
-    nose_gear_shimmy::fmi::variables::by_name(name).unwrap().vr
+    nose_gear_shimmy::fmi::gear::by_name(name).unwrap().vr
 }
 
 /// An instance with its logger; freed on drop.

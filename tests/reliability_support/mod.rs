@@ -6,6 +6,7 @@
 #[path = "../common/status_logging.rs"]
 mod status_logging;
 use nose_gear_shimmy::fmi::api::*;
+use nose_gear_shimmy::fmi::gear::Gear;
 use nose_gear_shimmy::fmi::instance::Instance;
 use nose_gear_shimmy::fmi::types::*;
 use status_logging::enable_status_logging;
@@ -270,8 +271,8 @@ impl Unit {
 
     /// Samples held by the tyre memory (the von Schlippe delay history).
     pub fn memory_len(&self) -> usize {
-        let inst = unsafe { &*(self.c as *const Instance) };
-        inst.core.sim.as_ref().map_or(0, |s| s.memory_len())
+        let inst = unsafe { &*(self.c as *const Instance<Gear>) };
+        inst.core.model.simulation().map_or(0, |s| s.memory_len())
     }
 }
 

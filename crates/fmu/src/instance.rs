@@ -1,169 +1,59 @@
-//! One FMU instance in safe Rust: the model binding between the FMI calls and
-//! [`Simulation`].
+//! One FMU instance in safe Rust, generic over the model ([`FmuModel`]): the FMI 2.0
+//! rules (state machine, argument checks, value references, communication points,
+//! logging) written once.
 //!
 //! Every method validates all of its arguments before changing anything, so a call that
 //! returns `fmi2Error` leaves the instance exactly as it was. Argument and call-sequence
 //! errors do not move the instance into the Error state (the importer may carry on or
 //! restore a state); a panic caught at the C boundary moves it to Fatal.
-//!
-//! Inputs and their derivatives (`fmi2SetRealInputDerivatives`, order 1) refer to the
-//! start of the next communication step, as FMI 2.0 specifies: over the step the speed
-//! and load are ramped as `u(t) = u(tc) + u'(tc)·(t − tc)` (clipped at 0). After the step
-//! the input values are advanced to their ramped values at the new communication point
-//! (so `fmi2GetReal` on an input returns the value the model used last) and the
-//! derivatives are kept until the importer sets them again: an importer that sets values
-//! and derivatives at every communication point, as the standard intends, gets exactly
-//! what it asks for, and one that sets a ramp once gets that ramp.
 
 #![allow(non_upper_case_globals)]
 
 use super::fmu_state;
 use super::logging::{Category, Logger};
+use super::model::{FmuModel, Notes};
 use super::state_machine::{allowed, allowed_states, Call, FmuState};
 use super::types::*;
-use super::variables::{self, Binding, Causality, InputId, VarType, Variability, Variable};
-use shimmy_core::model::Inputs;
-use shimmy_core::params::{find_param, ParamError, Parameters};
-use shimmy_core::simulation::{Outputs, Simulation, StepFailure};
+use super::variables::{self, Binding, Causality, VarType, Variability, Variable};
 use std::path::PathBuf;
-
-/// The parameter whose value the importer's tolerance (fmi2SetupExperiment) replaces.
-const TOLERANCE: &str = "tolerance";
-
-/// Work budget of one `fmi2DoStep`, in right-hand-side evaluations: the least any step
-/// gets. With extreme but admissible parameters (b2 = -1e12: finite-time blow-up;
-/// b1 or b2 = -1e12 with the smallest Iz) the adaptive step collapses, and without a
-/// budget a 1 ms DoStep ran for up to 35 s until the integrator's attempt limit ended
-/// it, blocking the importer. Evaluations rather than wall time, so that where a step
-/// stops is deterministic (bit-identical reruns, reproducible tests). 2·10⁶
-/// evaluations take 0.04–0.1 s (20–50 ns each on the reference machine), so a hopeless
-/// short step is refused quickly; that is 8× what the most demanding well-posed
-/// admissible corner measured needs for a 1 ms step (2.5·10⁵: von Schlippe, Iz = 1e-6,
-/// tolerance 1e-14) and over 10⁵× the default model (about 16 per ms).
-pub const DOSTEP_MIN_EVALUATIONS: u64 = 2_000_000;
-
-/// Work budget of one `fmi2DoStep` per simulated second of the step, so that a step is
-/// never refused for being long: a 1000 s step of the default model (about 15 500
-/// evaluations per simulated second at 30 m/s) uses 0.02 % of its budget. Measured
-/// rates: 1.9·10⁵/s for the most demanding realistic case (von Schlippe, 100 m/s,
-/// tolerance 1e-14), 2.4·10⁷/s with b1 = +1e12, 3–4.5·10⁷/s with Iz = 1e-6, 7·10⁷/s
-/// with Iz = 1e-6 and tolerance 1e-14: all within this budget for any step the attempt
-/// limit allows. A model that needs more runs 2–5× slower than real time or worse:
-/// c = 1e9 (an eigenvalue of -1e9/s that an explicit method must resolve: 1.9·10⁹/s),
-/// or von Schlippe with b1 = +1e12 and tolerance 1e-14 (1.4·10⁸/s). Its long steps end
-/// in fmi2Discard and can be retried from a saved FMU state with shorter ones, which
-/// the minimum above covers. The price of the generous rate: a hopeless 1 s step is
-/// refused after 2–3 s of wall time (1.8–2.9 s measured) rather than about 0.5 s
-/// (2·10⁷/s would do that, but would refuse the Iz = 1e-6 and b1 = +1e12 corners at
-/// long steps).
-pub const DOSTEP_EVALUATIONS_PER_SECOND: f64 = 1e8;
-
-/// The evaluation budget of a DoStep of `step` seconds: max(minimum, rate × step). The
-/// integrator's own limit of 5·10⁷ attempted steps per advance still applies above it.
-pub fn dostep_evaluation_budget(step: f64) -> u64 {
-    // `as` saturates: a huge or non-finite product becomes u64::MAX (no budget), and
-    // NaN becomes 0 before max(); do_step only passes finite steps > 0.
-    ((DOSTEP_EVALUATIONS_PER_SECOND * step) as u64).max(DOSTEP_MIN_EVALUATIONS)
-}
-
-/// Speed and load as last set (values at the current communication point) and their
-/// time derivatives.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InputValues {
-    pub speed: f64,
-    pub speed_rate: f64,
-    pub load: f64,
-    pub load_rate: f64,
-}
-
-impl Default for InputValues {
-    fn default() -> Self {
-        InputValues {
-            speed: variables::DEFAULT_SPEED,
-            speed_rate: 0.0,
-            load: variables::DEFAULT_LOAD,
-            load_rate: 0.0,
-        }
-    }
-}
-
-impl InputValues {
-    fn at(&self, t: f64) -> Inputs {
-        Inputs {
-            t_ref: t,
-            speed: self.speed,
-            speed_rate: self.speed_rate,
-            load: self.load,
-            load_rate: self.load_rate,
-        }
-    }
-    fn get(&self, id: InputId) -> f64 {
-        match id {
-            InputId::Speed => self.speed,
-            InputId::Load => self.load,
-        }
-    }
-    fn set(&mut self, id: InputId, v: f64) {
-        match id {
-            InputId::Speed => self.speed = v,
-            InputId::Load => self.load = v,
-        }
-    }
-    fn set_rate(&mut self, id: InputId, v: f64) {
-        match id {
-            InputId::Speed => self.speed_rate = v,
-            InputId::Load => self.load_rate = v,
-        }
-    }
-}
 
 /// Everything an FMU state snapshot holds: all the instance's data except the logger.
 #[derive(Debug, Clone)]
-pub struct Core {
+pub struct Core<M> {
     pub state: FmuState,
-    /// Parameter values: pending before ExitInitializationMode, the simulation's after.
-    pub params: Parameters,
-    pub inputs: InputValues,
     pub start_time: f64,
     pub stop_time: Option<f64>,
     /// Current communication point.
     pub time: f64,
     pub last_successful_time: f64,
-    /// Exists from ExitInitializationMode on.
-    pub sim: Option<Simulation>,
-    /// Whether the importer set the parameter `tolerance` itself: it then wins over the
-    /// tolerance of fmi2SetupExperiment, whichever of the two came first.
-    pub tolerance_explicit: bool,
+    pub model: M,
 }
 
-impl Default for Core {
+impl<M: FmuModel> Default for Core<M> {
     fn default() -> Self {
         Core {
             state: FmuState::Instantiated,
-            params: Parameters::default(),
-            inputs: InputValues::default(),
             start_time: 0.0,
             stop_time: None,
             time: 0.0,
             last_successful_time: 0.0,
-            sim: None,
-            tolerance_explicit: false,
+            model: M::default(),
         }
     }
 }
 
 const INSTANCE_MAGIC: u64 = 0x4e47_5331_494e_5354; // "NGS1INST"
 
-/// `repr(C)` keeps `magic` at offset 0 (see `api::StateBox`): validating a component
+/// `repr(C)` keeps `magic` at offset 0 (see `glue::StateBox`): validating a component
 /// pointer reads only its first 8 bytes.
 #[repr(C)]
-pub struct Instance {
+pub struct Instance<M> {
     magic: u64,
     pub name: String,
     pub logger: Logger,
-    /// The decoded `fmuResourceLocation` (the FMU needs no resources; kept for logs).
+    /// The decoded `fmuResourceLocation` (kept for logs).
     pub resource_dir: Option<PathBuf>,
-    pub core: Core,
+    pub core: Core<M>,
 }
 
 fn state_name(s: FmuState) -> String {
@@ -175,14 +65,27 @@ fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
-fn type_name(t: VarType) -> &'static str {
-    match t {
-        VarType::Real => "Real",
-        VarType::Integer => "Integer",
-    }
+/// Runs `f` with [`Notes`] that log to `logger` under `function`'s name; says whether
+/// `f` warned.
+fn with_notes<R>(logger: &Logger, function: &str, f: impl FnOnce(&Notes) -> R) -> (R, bool) {
+    let log = |warning: bool, message: &str| {
+        let text = format!("{function}: {message}");
+        if warning {
+            logger.log(fmi2Warning, Category::StatusWarning, &text);
+        } else {
+            logger.log(fmi2OK, Category::Events, &text);
+        }
+    };
+    let notes = Notes::new(&log);
+    let result = f(&notes);
+    (result, notes.warned())
 }
 
-impl Instance {
+/// Values read before the second pass of a get are kept on the stack (no allocation on
+/// this hot path) when there are few, as there usually are.
+const KEPT: usize = 8;
+
+impl<M: FmuModel> Instance<M> {
     pub fn new(name: &str, logger: Logger, resource_dir: Option<PathBuf>) -> Self {
         Instance {
             magic: INSTANCE_MAGIC,
@@ -280,46 +183,27 @@ impl Instance {
                 );
             }
         }
-        // The importer's tolerance is the integrator's, unless the parameter was set;
-        // one outside the parameter's range is brought to its nearest bound.
-        let mut status = fmi2OK;
-        match tolerance {
-            Some(tol) if !(tol.is_finite() && tol > 0.0) => {
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
                 return self.error(
                     F,
                     &format!("tolerance {tol} must be a finite number > 0; nothing was changed"),
                 );
             }
-            Some(tol) if !self.core.tolerance_explicit => {
-                let range = find_param(TOLERANCE).map(|p| p.range);
-                let used = range.map_or(tol, |r| tol.clamp(r.min, r.max));
-                self.core.params.tolerance = used;
-                if used == tol {
-                    self.event(&format!(
-                        "{F}: the integrator's relative tolerance is the importer's, {tol} (the parameter '{TOLERANCE}' now holds it)"
-                    ));
-                } else {
-                    status = fmi2Warning;
-                    self.log(
-                        fmi2Warning,
-                        &format!(
-                            "{F}: tolerance {tol} is outside the integrator's range {}; it uses {used} (the parameter '{TOLERANCE}' now holds it)",
-                            range.map_or(String::new(), |r| r.to_string())
-                        ),
-                    );
-                }
-            }
-            Some(tol) => self.event(&format!(
-                "{F}: tolerance {tol} not used: the parameter '{TOLERANCE}' = {} was set explicitly and stays in force",
-                self.core.params.tolerance
-            )),
-            None => {}
         }
+        let model = &mut self.core.model;
+        let ((), warned) = with_notes(&self.logger, F, |notes| {
+            model.setup_experiment(tolerance, notes)
+        });
         self.core.start_time = start_time;
         self.core.time = start_time;
         self.core.last_successful_time = start_time;
         self.core.stop_time = stop_time;
-        status
+        if warned {
+            fmi2Warning
+        } else {
+            fmi2OK
+        }
     }
 
     pub fn enter_initialization_mode(&mut self) -> fmi2Status {
@@ -337,16 +221,15 @@ impl Instance {
             return s;
         }
         let t0 = self.core.start_time;
-        match Simulation::new(self.core.params.clone(), self.core.inputs.at(t0), t0) {
-            Ok(sim) => {
-                self.core.sim = Some(sim);
+        match self.core.model.initialize(t0) {
+            Ok(()) => {
                 self.core.time = t0;
                 self.core.last_successful_time = t0;
                 self.core.state = FmuState::StepComplete;
                 self.event(&format!("initialised at t = {t0} s"));
                 fmi2OK
             }
-            Err(e) => self.error(F, &format!("cannot initialise: {e}")),
+            Err(e) => self.error(F, &e),
         }
     }
 
@@ -368,23 +251,9 @@ impl Instance {
         fmi2OK
     }
 
-    /// Outputs at the current instant: from the simulation, or during initialisation
-    /// from a simulation built from the current parameters and inputs.
-    fn current_outputs(&self, function: &str) -> Result<Outputs, fmi2Status> {
-        match &self.core.sim {
-            Some(sim) => Ok(sim.outputs()),
-            None => {
-                let t0 = self.core.start_time;
-                Simulation::new(self.core.params.clone(), self.core.inputs.at(t0), t0)
-                    .map(|s| s.outputs())
-                    .map_err(|e| self.error(function, &format!("outputs undefined: {e}")))
-            }
-        }
-    }
-
     #[inline]
     fn lookup(&self, function: &str, vr: u32, t: VarType) -> Result<&'static Variable, fmi2Status> {
-        match variables::lookup(vr) {
+        match variables::find(M::variables(), vr) {
             Some(v) if v.var_type == t => Ok(v),
             found => Err(self.lookup_failed(function, vr, t, found)),
         }
@@ -404,46 +273,60 @@ impl Instance {
                 &format!(
                     "variable '{}' (vr {vr}) is of type {}, not {}",
                     v.name,
-                    type_name(v.var_type),
-                    type_name(t)
+                    v.var_type.as_str(),
+                    t.as_str()
                 ),
             ),
             None => self.error(
                 function,
-                &format!("unknown value reference {vr} for type {}", type_name(t)),
+                &format!("unknown value reference {vr} for type {}", t.as_str()),
             ),
         }
+    }
+
+    fn outputs(&self, function: &str) -> Result<M::Outputs, fmi2Status> {
+        self.core
+            .model
+            .outputs(self.core.start_time)
+            .map_err(|e| self.error(function, &e))
     }
 
     fn get_values(&self, function: &str, vrs: &[u32], out: &mut [f64], t: VarType) -> fmi2Status {
         if let Err(s) = self.check(Call::GetValues, function) {
             return s;
         }
-        // What an importer does after every step: read outputs. Every reference is then
-        // an output of type Real and indexes the outputs directly, without the general
-        // lookup below (which cost as many instructions again as the glue of a step).
-        // (A reference that is not an output leaves this path for the general one, which
-        // writes every value again, with the outputs computed here.)
+        let table = M::variables();
+        let output_of = |vr: u32| {
+            if t == VarType::Real {
+                M::real_output_index(vr)
+            } else {
+                None
+            }
+        };
+        // The importer's usual call after a step reads outputs only: this path computes
+        // them once and indexes them, without the general lookup below (which cost as
+        // many instructions again as the glue of a step). (A reference that is not an
+        // output leaves this path for the general one, which writes every value again,
+        // with the outputs computed here.)
         let mut computed = None;
-        let reads_outputs = vrs
-            .first()
-            .is_some_and(|&vr| variables::output_index(vr).is_some());
-        if let (VarType::Real, Some(sim), true) = (t, &self.core.sim, reads_outputs) {
-            let ordered = sim.outputs().in_order();
+        if self.core.model.initialized() && vrs.first().is_some_and(|&vr| output_of(vr).is_some()) {
+            let outputs = match self.outputs(function) {
+                Ok(o) => o,
+                Err(s) => return s,
+            };
+            let ordered = outputs.as_ref();
             let all_outputs = out.iter_mut().zip(vrs).all(|(value, &vr)| {
-                variables::output_index(vr)
-                    .map(|i| *value = ordered[i])
+                output_of(vr)
+                    .and_then(|i| ordered.get(i))
+                    .map(|&x| *value = x)
                     .is_some()
             });
             if all_outputs {
                 return fmi2OK;
             }
-            computed = Some(ordered);
+            computed = Some(outputs);
         }
         // First pass: every reference valid, before anything is computed or written.
-        // The variables found are kept for the second pass (on the stack: no
-        // allocation on this hot path) when there are few, as there usually are.
-        const KEPT: usize = 8;
         let mut kept: [Option<&'static Variable>; KEPT] = [None; KEPT];
         let mut need_outputs = false;
         for (i, &vr) in vrs.iter().enumerate() {
@@ -457,37 +340,30 @@ impl Instance {
                 Err(s) => return s,
             }
         }
-        let outputs = match (computed, &self.core.sim, need_outputs) {
-            (Some(ordered), _, _) => ordered,
-            (None, _, false) => Outputs::default().in_order(),
-            (None, Some(sim), true) => sim.outputs().in_order(),
-            (None, None, true) => match self.current_outputs(function) {
-                Ok(o) => o.in_order(),
+        let outputs = match (computed, need_outputs) {
+            (Some(o), _) => Some(o),
+            (None, false) => None,
+            (None, true) => match self.outputs(function) {
+                Ok(o) => Some(o),
                 Err(s) => return s,
             },
         };
-        let params = self.params();
+        let ordered: &[f64] = outputs.as_ref().map_or(&[], |o| o.as_ref());
+        let model = &self.core.model;
         for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {
             let found = match kept.get(i) {
                 Some(v) => *v,
-                None => variables::lookup(vr),
+                None => variables::find(table, vr),
             };
             if let Some(v) = found {
                 *slot = match v.binding {
-                    Binding::Input(id) => self.core.inputs.get(id),
-                    Binding::Output(id) => outputs[id as usize],
-                    Binding::Param(spec) => (spec.get)(params),
+                    Binding::Input(i) => model.input(i),
+                    Binding::Output(i) => ordered.get(i).copied().unwrap_or(f64::NAN),
+                    Binding::Parameter(i) => model.parameter(i),
                 };
             }
         }
         fmi2OK
-    }
-
-    fn params(&self) -> &Parameters {
-        match &self.core.sim {
-            Some(sim) => sim.params(),
-            None => &self.core.params,
-        }
     }
 
     pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
@@ -555,28 +431,21 @@ impl Instance {
     }
 
     fn check_value(&self, function: &str, v: &Variable, value: f64) -> Result<(), fmi2Status> {
-        let bad = |extra: String| {
-            Err(self.error(
-                function,
-                &format!(
-                    "variable '{}' (vr {}): value {value} is invalid: it must be finite and in {}{extra}; value kept at its previous setting",
-                    v.name,
-                    v.vr,
-                    variables::range_text(v)
-                ),
-            ))
-        };
-        if let Binding::Param(spec) = v.binding {
-            return match shimmy_core::params::check_value(spec, value) {
-                Ok(()) => Ok(()),
-                Err(ParamError::NotInteger { .. }) => bad(" (an integer code)".into()),
-                Err(_) => bad(String::new()),
-            };
+        let in_range = v.range.is_none_or(|r| r.contains(value)) && value.is_finite();
+        let integral = v.var_type != VarType::Integer || value.fract() == 0.0;
+        if in_range && integral {
+            return Ok(());
         }
-        match v.range {
-            Some(r) if !r.contains(value) => bad(String::new()),
-            _ => Ok(()),
-        }
+        let extra = if in_range { " (an integer code)" } else { "" };
+        Err(self.error(
+            function,
+            &format!(
+                "variable '{}' (vr {}): value {value} is invalid: it must be finite and in {}{extra}; value kept at its previous setting",
+                v.name,
+                v.vr,
+                variables::range_text(v)
+            ),
+        ))
     }
 
     fn set_values(
@@ -590,11 +459,6 @@ impl Instance {
             return s;
         }
         // Validate everything first: nothing is applied unless all of it is valid.
-        let mut params = self.params().clone();
-        let mut inputs = self.core.inputs;
-        let mut params_changed = false;
-        let mut inputs_changed = false;
-        let mut tolerance_set = false;
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = match self.lookup(function, vr, t) {
                 Ok(v) => v,
@@ -606,58 +470,25 @@ impl Instance {
             if let Err(s) = self.check_value(function, v, value) {
                 return s;
             }
-            match v.binding {
-                Binding::Param(spec) => {
-                    if let Err(e) = spec.store(&mut params, value) {
-                        return self.error(
-                            function,
-                            &format!(
-                                "variable '{}' (vr {vr}): {e}; value kept at its previous setting",
-                                v.name
-                            ),
-                        );
-                    }
-                    params_changed = true;
-                    tolerance_set |= spec.name == TOLERANCE;
-                }
-                Binding::Input(id) => {
-                    inputs.set(id, value);
-                    inputs_changed = true;
-                }
-                Binding::Output(_) => {}
-            }
         }
-        if params_changed {
-            if let Err(e) = params.validate() {
-                return self.error(function, &format!("{e}; nothing was changed"));
-            }
+        // Every reference was found above; found again here rather than kept, so that
+        // an importer setting its inputs at every step costs no allocation. The model
+        // applies the changes together or not at all (its contract), so it is not
+        // copied either.
+        let table = M::variables();
+        let changes = vrs
+            .iter()
+            .zip(values)
+            .filter_map(|(&vr, &value)| variables::find(table, vr).map(|v| (v, value)));
+        let initialized = self.core.model.initialized();
+        let model = &mut self.core.model;
+        let (result, _) = with_notes(&self.logger, function, |notes| {
+            model.set_values(changes, initialized, notes)
+        });
+        match result {
+            Ok(()) => fmi2OK,
+            Err(e) => self.error(function, &e),
         }
-        if let Some(sim) = self.core.sim.as_mut() {
-            if params_changed {
-                if let Err(e) = sim.set_params(params.clone()) {
-                    let msg = format!("{e}; nothing was changed");
-                    return self.error(function, &msg);
-                }
-            }
-            if inputs_changed {
-                sim.set_inputs(
-                    inputs.speed,
-                    inputs.speed_rate,
-                    inputs.load,
-                    inputs.load_rate,
-                );
-            }
-        }
-        self.core.params = params;
-        self.core.inputs = inputs;
-        if tolerance_set && !self.core.tolerance_explicit {
-            self.core.tolerance_explicit = true;
-            self.event(&format!(
-                "{function}: the parameter '{TOLERANCE}' = {} is in force (set explicitly; a tolerance given to fmi2SetupExperiment does not replace it)",
-                self.core.params.tolerance
-            ));
-        }
-        fmi2OK
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
@@ -717,7 +548,6 @@ impl Instance {
             Ok(v) => v,
             Err(s) => return s,
         };
-        let mut inputs = self.core.inputs;
         for (v, &d) in vars.iter().zip(values) {
             if !d.is_finite() {
                 return self.error(
@@ -728,22 +558,18 @@ impl Instance {
                     ),
                 );
             }
-            if let Binding::Input(id) = v.binding {
-                inputs.set_rate(id, d);
-            }
         }
-        if let Some(sim) = self.core.sim.as_mut() {
-            if inputs != self.core.inputs {
-                sim.set_inputs(
-                    inputs.speed,
-                    inputs.speed_rate,
-                    inputs.load,
-                    inputs.load_rate,
-                );
-            }
+        let derivatives = vars
+            .iter()
+            .zip(values)
+            .filter_map(|(v, &d)| match v.binding {
+                Binding::Input(i) => Some((i, d)),
+                _ => None,
+            });
+        match self.core.model.set_input_derivatives(derivatives) {
+            Ok(()) => fmi2OK,
+            Err(e) => self.error(F, &e),
         }
-        self.core.inputs = inputs;
-        fmi2OK
     }
 
     pub fn get_real_output_derivatives(
@@ -760,30 +586,31 @@ impl Instance {
             Ok(v) => v,
             Err(s) => return s,
         };
-        let d = match &self.core.sim {
-            Some(sim) => sim.output_derivatives(),
-            None => return self.error(F, "no simulation yet"),
+        let d = match self.core.model.output_derivatives() {
+            Ok(d) => d,
+            Err(e) => return self.error(F, &e),
+        };
+        let d = d.as_ref();
+        let value = |v: &Variable| match v.binding {
+            Binding::Output(i) => d.get(i).copied().unwrap_or(f64::NAN),
+            _ => f64::NAN,
         };
         // Admissible but extreme parameters (e.g. a denormal Iz) can overflow a
         // derivative: refuse rather than hand inf/NaN to the importer with fmi2OK.
         for v in &vars {
-            if let Binding::Output(id) = v.binding {
-                let x = id.pick(&d);
-                if !x.is_finite() {
-                    return self.error(
-                        F,
-                        &format!(
-                            "the derivative of '{}' (vr {}) is {x} in the current state (overflow); nothing was written",
-                            v.name, v.vr
-                        ),
-                    );
-                }
+            let x = value(v);
+            if !x.is_finite() {
+                return self.error(
+                    F,
+                    &format!(
+                        "the derivative of '{}' (vr {}) is {x} in the current state (overflow); nothing was written",
+                        v.name, v.vr
+                    ),
+                );
             }
         }
         for (slot, v) in out.iter_mut().zip(&vars) {
-            if let Binding::Output(id) = v.binding {
-                *slot = id.pick(&d);
-            }
+            *slot = value(v);
         }
         fmi2OK
     }
@@ -820,39 +647,25 @@ impl Instance {
                 );
             }
         }
-        let Some(sim) = self.core.sim.as_mut() else {
+        if !self.core.model.initialized() {
             return self.error(F, "no simulation (internal inconsistency)");
-        };
-        let budget = dostep_evaluation_budget(step);
-        match sim.advance_to_within(end, budget) {
+        }
+        match self.core.model.do_step(current, step) {
             Ok(()) => {
-                let i = sim.inputs();
-                self.core.inputs.speed = i.speed_at(end);
-                self.core.inputs.load = i.load_at(end);
                 self.core.time = end;
                 self.core.last_successful_time = end;
                 fmi2OK
             }
-            Err(failure) => {
-                let reached = sim.time();
+            Err(failed) => {
+                let reached = failed.reached;
                 self.core.last_successful_time = reached;
                 self.core.state = FmuState::StepFailed;
-                let why = match failure {
-                    StepFailure::EvaluationBudget { evaluations, .. } => format!(
-                        "work budget of this DoStep exhausted: integration needed more than \
-                         {budget} right-hand-side evaluations for a {step} s step (budget \
-                         max({DOSTEP_MIN_EVALUATIONS}, {DOSTEP_EVALUATIONS_PER_SECOND:e} per \
-                         simulated second)) and stopped at t = {reached} s after {evaluations} \
-                         evaluations (stiff or extreme parameters?); the instance stays at \
-                         that last accepted point"
-                    ),
-                    other => other.to_string(),
-                };
                 self.log(
                     fmi2Discard,
                     &format!(
-                        "{F}: step {current} s -> {end} s could not be completed ({why}); \
-                         fmi2GetRealStatus(fmi2LastSuccessfulTime) = {reached} s"
+                        "{F}: step {current} s -> {end} s could not be completed ({}); \
+                         fmi2GetRealStatus(fmi2LastSuccessfulTime) = {reached} s",
+                        failed.why
                     ),
                 );
                 fmi2Discard
@@ -889,12 +702,12 @@ impl Instance {
     }
 
     /// A copy of everything (for fmi2GetFMUstate).
-    pub fn snapshot(&self) -> Result<Core, fmi2Status> {
+    pub fn snapshot(&self) -> Result<Core<M>, fmi2Status> {
         self.check(Call::FmuState, "fmi2GetFMUstate")?;
         Ok(self.core.clone())
     }
 
-    pub fn restore(&mut self, core: &Core) -> fmi2Status {
+    pub fn restore(&mut self, core: &Core<M>) -> fmi2Status {
         if let Err(s) = self.check(Call::FmuState, "fmi2SetFMUstate") {
             return s;
         }
@@ -902,12 +715,12 @@ impl Instance {
         fmi2OK
     }
 
-    pub fn serialize(&self, function: &str, core: &Core) -> Result<Vec<u8>, fmi2Status> {
+    pub fn serialize(&self, function: &str, core: &Core<M>) -> Result<Vec<u8>, fmi2Status> {
         self.check(Call::FmuState, function)?;
         Ok(fmu_state::encode(core))
     }
 
-    pub fn deserialize(&self, bytes: &[u8]) -> Result<Core, fmi2Status> {
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<Core<M>, fmi2Status> {
         const F: &str = "fmi2DeSerializeFMUstate";
         self.check(Call::FmuState, F)?;
         fmu_state::decode(bytes)

@@ -4,10 +4,11 @@
 //! CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment,
 //! VendorAnnotations, ModelVariables, ModelStructure.
 
+use super::gear::Gear;
 use super::logging::{CATEGORIES, LOG_ALL};
-use super::variables::{self, Causality, Initial, VarType, Variable};
+use super::model::FmuModel;
+use super::variables::{Causality, Initial, VarType, Variable};
 use serde::Serialize;
-use shimmy_core::params::TyreKind;
 
 /// Fixed so that the file is reproducible (xs:dateTime).
 pub const GENERATION_DATE_AND_TIME: &str = "2026-01-01T00:00:00Z";
@@ -306,11 +307,17 @@ fn indices(vars: &[Variable], names: &[&str]) -> Result<String, String> {
         .join(" "))
 }
 
-/// The complete `modelDescription.xml` text.
+/// The gear's complete `modelDescription.xml` text.
 pub fn model_description_xml() -> Result<String, String> {
-    let vars = variables::all();
+    model_description_xml_of::<Gear>()
+}
+
+/// The complete `modelDescription.xml` text of model `M`.
+pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
+    let info = M::info();
+    let vars = M::variables();
     let mut units: Vec<Unit> = Vec::new();
-    for v in &vars {
+    for v in vars {
         let Some(u) = v.unit else { continue };
         if units.iter().any(|x| x.name == u) {
             continue;
@@ -341,7 +348,7 @@ pub fn model_description_xml() -> Result<String, String> {
                 .collect(),
         });
     }
-    for v in &vars {
+    for v in vars {
         if let (Some(u), Some(d)) = (v.unit, v.display_unit) {
             if !DISPLAY_UNITS.iter().any(|(b, n, _)| *b == u && *n == d) {
                 return Err(format!(
@@ -357,38 +364,32 @@ pub fn model_description_xml() -> Result<String, String> {
         if v.causality == Causality::Output {
             outputs.push(Unknown {
                 index: i + 1,
-                dependencies: indices(&vars, v.output_dependencies)?,
+                dependencies: indices(vars, v.output_dependencies)?,
             });
             if matches!(v.initial, Initial::Calculated) {
                 initial_unknowns.push(Unknown {
                     index: i + 1,
-                    dependencies: indices(
-                        &vars,
-                        &variables::initial_dependency_names(&v.initial_dependencies),
-                    )?,
+                    dependencies: indices(vars, &v.initial_dependency_names())?,
                 });
             }
         }
     }
     let md = ModelDescription {
         fmi_version: "2.0",
-        model_name: super::MODEL_IDENTIFIER,
-        guid: super::guid().to_string(),
-        description: format!(
-            "Aircraft nose-landing-gear shimmy: torsional gear with {} tyre",
-            TyreKind::list_text(|t| t.display_name)
-        ),
+        model_name: info.identifier,
+        guid: M::guid().to_string(),
+        description: M::description(),
         version: env!("CARGO_PKG_VERSION"),
         generation_tool: format!("nose-gear-shimmy {}", env!("CARGO_PKG_VERSION")),
         generation_date_and_time: GENERATION_DATE_AND_TIME,
         variable_naming_convention: "flat",
         number_of_event_indicators: 0,
         co_simulation: CoSimulation {
-            model_identifier: super::MODEL_IDENTIFIER,
+            model_identifier: info.identifier,
             needs_execution_tool: false,
             can_handle_variable_communication_step_size: true,
             can_interpolate_inputs: true,
-            max_output_derivative_order: 1,
+            max_output_derivative_order: u32::from(info.output_derivatives),
             can_run_asynchronuously: false,
             can_be_instantiated_only_once_per_process: false,
             can_not_use_memory_management_functions: true,
@@ -408,10 +409,10 @@ pub fn model_description_xml() -> Result<String, String> {
                 .collect(),
         },
         default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 10.0,
-            tolerance: shimmy_core::params::Parameters::default().tolerance,
-            step_size: 1e-3,
+            start_time: info.default_experiment[0],
+            stop_time: info.default_experiment[1],
+            tolerance: info.default_experiment[2],
+            step_size: info.default_experiment[3],
         },
         model_variables: ModelVariables {
             variables: vars.iter().map(scalar_variable).collect(),

@@ -1,18 +1,8 @@
-//! The one table of FMU variables.
-//!
-//! Inputs and outputs are listed here; every parameter comes from
-//! [`shimmy_core::params::PARAMETERS`] (name, unit, range, fixed/tunable, type, accessors), so a
-//! parameter added to the physics core appears in the FMU, its `modelDescription.xml` and
-//! its documentation without further edits.
-//!
-//! Value references: inputs 0–1, outputs 2–10, parameters 100 + their index in
-//! `PARAMETERS`. They are unique across all types.
+//! The variable table's row type and what the FMI layer does with any table: lookup by
+//! value reference, range text, the GUID. A model provides its table through
+//! [`crate::model::FmuModel::variables`]; the gear's is built in [`crate::gear`].
 
-use shimmy_core::outputs::OutputSpec;
-pub use shimmy_core::outputs::{InitialDependencies, OutputId, OUTPUTS};
-use shimmy_core::params::{
-    ParamSpec, ParamType, Range, Tunability, TyreKind, PARAMETERS, PARAMETER_COUNT,
-};
+use shimmy_core::params::{CodeName, Range};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
@@ -74,21 +64,34 @@ pub enum VarType {
     Integer,
 }
 
+impl VarType {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+        }
+    }
+}
+
+/// What a variable is in the model: its input, output or parameter index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum InputId {
-    Speed,
-    Load,
-}
-
-/// What a variable is bound to in the model.
-#[derive(Debug, Clone, Copy)]
 pub enum Binding {
-    Input(InputId),
-    Output(OutputId),
-    Param(&'static ParamSpec),
+    Input(usize),
+    Output(usize),
+    Parameter(usize),
 }
 
-/// One row of the table.
+/// The inputs and exact parameters an output depends on during initialisation
+/// (ModelStructure/InitialUnknowns).
+#[derive(Debug, Clone, Copy)]
+pub enum Dependencies {
+    Listed(&'static [&'static str]),
+    /// Worked out by the model from the variable's binding (for example from a
+    /// registry of alternatives that each read other parameters).
+    Derived(fn(&Variable) -> Vec<&'static str>),
+}
+
+/// One row of a table.
 #[derive(Debug, Clone, Copy)]
 pub struct Variable {
     pub name: &'static str,
@@ -101,14 +104,15 @@ pub struct Variable {
     pub unit: Option<&'static str>,
     pub display_unit: Option<&'static str>,
     pub start: Option<f64>,
+    /// For an integer code, what is coded; [`Variable::full_description`] lists the codes.
     pub description: &'static str,
+    /// The meaning of each value of an integer code (empty otherwise).
+    pub codes: &'static [CodeName],
     /// Admissible values (inputs and parameters); `None` for outputs.
     pub range: Option<Range>,
     /// Names of the inputs an output depends on directly (ModelStructure/Outputs).
     pub output_dependencies: &'static [&'static str],
-    /// Names of the inputs and exact parameters an output depends on during
-    /// initialisation (ModelStructure/InitialUnknowns).
-    pub initial_dependencies: InitialDependencies,
+    pub initial_dependencies: Dependencies,
     pub binding: Binding,
 }
 
@@ -116,236 +120,46 @@ impl Variable {
     /// The description as the model description and the documentation show it (with
     /// the meaning of each code of an integer code).
     pub fn full_description(&self) -> String {
-        match self.binding {
-            Binding::Param(spec) => spec.full_description(),
-            _ => self.description.to_string(),
+        if self.codes.is_empty() {
+            return self.description.to_string();
+        }
+        let codes: Vec<String> = self
+            .codes
+            .iter()
+            .map(|c| match c.summary {
+                "" => format!("{} = {}", c.code, c.name),
+                s => format!("{} = {} ({s})", c.code, c.name),
+            })
+            .collect();
+        format!("{}: {}", self.description, codes.join(", "))
+    }
+
+    /// The names of what this variable depends on during initialisation.
+    pub fn initial_dependency_names(&self) -> Vec<&'static str> {
+        match self.initial_dependencies {
+            Dependencies::Listed(names) => names.to_vec(),
+            Dependencies::Derived(derive) => derive(self),
         }
     }
 }
 
-/// Default forward speed: above both tyre models' onset speeds, so the default experiment
-/// shows shimmy developing from the 1° initial disturbance.
-pub const DEFAULT_SPEED: f64 = 30.0;
-/// Default vertical load on the wheel (N).
-pub const DEFAULT_LOAD: f64 = shimmy_core::time_history::DEFAULT_LOAD;
-
-const INPUT_RANGE: Range = Range {
-    min: 0.0,
-    max: f64::INFINITY,
-    min_inclusive: true,
-    max_inclusive: false,
-};
-
-/// Admissible vertical load: 10 MN is far above any nose-gear load, and keeps
-/// `cFalpha·Fz` and `cMalpha·Fz` finite for every admissible coefficient (up to 1e6): an
-/// unbounded load let the Somieski side force overflow to inf·0 = NaN.
-pub const MAX_LOAD: f64 = 1e7;
-const LOAD_RANGE: Range = Range {
-    min: 0.0,
-    max: MAX_LOAD,
-    min_inclusive: true,
-    max_inclusive: true,
-};
-
-/// What every tyre's loads depend on at t = start, whichever model: the load, the
-/// model choice, the contact geometry and the initial state.
-const CONTACT_DEPENDENCIES: &[&str] = &["Fz", "tyreModel", "a", "sigma", "e", "psi0", "y0"];
-
-/// The names of what an output depends on during initialisation, in value-reference
-/// order for the tyre loads.
-pub fn initial_dependency_names(dependencies: &InitialDependencies) -> Vec<&'static str> {
-    match *dependencies {
-        InitialDependencies::Listed(names) => names.to_vec(),
-        InitialDependencies::TyreLoads {
-            side_force,
-            aligning_moment,
-        } => {
-            let read_by_a_tyre = |name: &str| {
-                TyreKind::all().any(|t| {
-                    let e = t.entry();
-                    (side_force && e.side_force_parameters.contains(&name))
-                        || (aligning_moment && e.aligning_moment_parameters.contains(&name))
-                })
-            };
-            SIGNALS
-                .iter()
-                .map(|v| v.name)
-                .chain(PARAMETERS.iter().map(|p| p.name))
-                .filter(|&name| CONTACT_DEPENDENCIES.contains(&name) || read_by_a_tyre(name))
-                .collect()
-        }
-    }
-}
-
-const fn input(
-    name: &'static str,
-    vr: u32,
-    id: InputId,
-    unit: &'static str,
-    start: f64,
-    description: &'static str,
-) -> Variable {
-    Variable {
-        name,
-        vr,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        initial: Initial::NotApplicable,
-        var_type: VarType::Real,
-        unit: Some(unit),
-        display_unit: None,
-        start: Some(start),
-        description,
-        range: Some(match id {
-            InputId::Load => LOAD_RANGE,
-            InputId::Speed => INPUT_RANGE,
-        }),
-        output_dependencies: &[],
-        initial_dependencies: InitialDependencies::Listed(&[]),
-        binding: Binding::Input(id),
-    }
-}
-
-const fn output(spec: &'static OutputSpec) -> Variable {
-    Variable {
-        name: spec.name,
-        vr: spec.value_reference,
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        initial: Initial::Calculated,
-        var_type: VarType::Real,
-        unit: Some(spec.unit),
-        display_unit: spec.display_unit,
-        start: None,
-        description: spec.description,
-        range: None,
-        output_dependencies: spec.feedthrough,
-        initial_dependencies: spec.initial_dependencies,
-        binding: Binding::Output(spec.id),
-    }
-}
-
-const SIGNAL_COUNT: usize = 2 + OUTPUTS.len();
-
-/// Inputs and outputs, in value-reference order.
-static SIGNALS: [Variable; SIGNAL_COUNT] = SIGNALS_TABLE;
-const SIGNALS_TABLE: [Variable; SIGNAL_COUNT] = {
-    let speed = input(
-        "V",
-        0,
-        InputId::Speed,
-        "m/s",
-        DEFAULT_SPEED,
-        "Forward (taxi) speed, >= 0",
-    );
-    let mut table = [speed; SIGNAL_COUNT];
-    table[1] = input(
-        "Fz",
-        1,
-        InputId::Load,
-        "N",
-        DEFAULT_LOAD,
-        "Vertical load on the wheel, >= 0",
-    );
-    let mut i = 0;
-    while i < OUTPUTS.len() {
-        table[2 + i] = output(&OUTPUTS[i]);
-        i += 1;
-    }
-    table
-};
-
-fn param_variable(spec: &'static ParamSpec) -> Variable {
-    let unit = match spec.unit {
-        "" | "1" => None,
-        u => Some(u),
-    };
-    Variable {
-        name: spec.name,
-        vr: spec.value_reference,
-        causality: Causality::Parameter,
-        variability: match spec.tunability {
-            Tunability::Fixed => Variability::Fixed,
-            Tunability::Tunable => Variability::Tunable,
-        },
-        initial: Initial::Exact,
-        var_type: match spec.value_type {
-            ParamType::Real => VarType::Real,
-            ParamType::Integer => VarType::Integer,
-        },
-        unit,
-        display_unit: spec.display_unit,
-        start: Some(spec.default_value()),
-        description: spec.description,
-        range: Some(spec.range),
-        output_dependencies: &[],
-        initial_dependencies: InitialDependencies::Listed(&[]),
-        binding: Binding::Param(spec),
-    }
-}
-
-// lookup() and OUTPUT_OF_SIGNAL index the signals by value reference.
-const _: () = {
-    let mut i = 0;
-    while i < SIGNALS_TABLE.len() {
-        assert!(SIGNALS_TABLE[i].vr as usize == i);
-        i += 1;
-    }
-};
-
-/// For each signal's value reference, the index of the output it reads in
-/// [`Outputs::in_order`], or `u8::MAX` for an input.
-const OUTPUT_OF_SIGNAL: [u8; SIGNALS_TABLE.len()] = {
-    let mut table = [u8::MAX; SIGNALS_TABLE.len()];
-    let mut vr = 0;
-    while vr < table.len() {
-        if let Binding::Output(id) = SIGNALS_TABLE[vr].binding {
-            table[vr] = id as u8;
-        }
-        vr += 1;
-    }
-    table
-};
-
-/// Where output `vr` is in [`Outputs::in_order`], when `vr` is an output: the hot path
-/// of an importer reading its outputs after every step.
+/// The row of `table` with value reference `vr`. Tables list their variables in
+/// value-reference order, usually from 0 without gaps at the start (the inputs and
+/// outputs an importer reads at every step): those are found by indexing.
 #[inline]
-pub fn output_index(vr: u32) -> Option<usize> {
-    match OUTPUT_OF_SIGNAL.get(vr as usize) {
-        Some(&i) if i != u8::MAX => Some(i as usize),
-        _ => None,
+pub fn find(table: &'static [Variable], vr: u32) -> Option<&'static Variable> {
+    match table.get(vr as usize) {
+        Some(v) if v.vr == vr => Some(v),
+        _ => table
+            .binary_search_by_key(&vr, |v| v.vr)
+            .ok()
+            .and_then(|i| table.get(i)),
     }
 }
 
-/// The variable with value reference `vr`, if any.
-#[inline]
-pub fn lookup(vr: u32) -> Option<&'static Variable> {
-    if (vr as usize) < SIGNALS.len() {
-        return SIGNALS.get(vr as usize);
-    }
-    let parameters = parameter_variables();
-    // The parameters' value references rise with the table (checked in shimmy-core).
-    let index = parameters.binary_search_by_key(&vr, |v| v.vr).ok()?;
-    parameters.get(index)
-}
-
-/// The parameters' rows, built once from `PARAMETERS` (an immutable table: looking a
-/// variable up on every get/set must not rebuild it). Held in static memory, not on the
-/// heap, so that unloading the library frees it.
-fn parameter_variables() -> &'static [Variable] {
-    static TABLE: std::sync::OnceLock<[Variable; PARAMETER_COUNT]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| std::array::from_fn(|i| param_variable(&PARAMETERS[i])))
-}
-
-/// Every variable, in value-reference order (the order of `<ModelVariables>`).
-pub fn all() -> Vec<Variable> {
-    let mut v: Vec<Variable> = SIGNALS.to_vec();
-    v.extend_from_slice(parameter_variables());
-    v
-}
-
-pub fn by_name(name: &str) -> Option<Variable> {
-    all().into_iter().find(|v| v.name == name)
+/// The row named `name`.
+pub fn find_by_name(table: &'static [Variable], name: &str) -> Option<&'static Variable> {
+    table.iter().find(|v| v.name == name)
 }
 
 /// Human-readable valid range of a variable, e.g. `[0, inf) m/s`.
@@ -369,10 +183,11 @@ pub fn fnv1a64(seed: u64, bytes: &[u8]) -> u64 {
     h
 }
 
-/// A GUID derived from everything the table says, formatted `{8-4-4-4-12}`.
-pub fn table_guid() -> String {
-    let mut text = String::from(super::MODEL_IDENTIFIER);
-    for v in all() {
+/// A GUID derived from the model identifier and everything the table says, formatted
+/// `{8-4-4-4-12}`: stable as long as the table is unchanged.
+pub fn table_guid(identifier: &str, table: &[Variable]) -> String {
+    let mut text = String::from(identifier);
+    for v in table {
         text.push_str(&format!(
             "|{}:{}:{:?}:{:?}:{:?}:{:?}:{:?}:{:?}:{:?}:{:?}:{:?}:{:?}",
             v.name,
@@ -391,7 +206,7 @@ pub fn table_guid() -> String {
                 r.max_inclusive
             )),
             v.output_dependencies,
-            initial_dependency_names(&v.initial_dependencies),
+            v.initial_dependency_names(),
         ));
     }
     let a = fnv1a64(0xcbf2_9ce4_8422_2325, text.as_bytes());
@@ -404,56 +219,4 @@ pub fn table_guid() -> String {
         (b >> 48) as u16,
         b & 0xffff_ffff_ffff
     )
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn value_references_are_unique_and_lookup_agrees() {
-        let all = all();
-        for (i, v) in all.iter().enumerate() {
-            assert_eq!(lookup(v.vr).map(|l| l.name), Some(v.name));
-            for w in &all[i + 1..] {
-                assert_ne!(v.vr, w.vr);
-                assert_ne!(v.name, w.name);
-            }
-        }
-        assert!(lookup(11).is_none());
-        let past_the_last = PARAMETERS.iter().map(|p| p.value_reference).max().unwrap() + 1;
-        assert!(lookup(past_the_last).is_none());
-        assert!(lookup(99).is_none());
-    }
-
-    #[test]
-    fn dependencies_name_inputs_or_exact_parameters() {
-        for v in all() {
-            for d in v.output_dependencies {
-                let k = by_name(d).unwrap_or_else(|| panic!("{d}"));
-                assert_eq!(k.causality, Causality::Input, "{} -> {d}", v.name);
-            }
-            for d in initial_dependency_names(&v.initial_dependencies) {
-                let k = by_name(d).unwrap_or_else(|| panic!("{d}"));
-                assert!(
-                    k.causality == Causality::Input || k.initial == Initial::Exact,
-                    "{} -> {d}",
-                    v.name
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn guid_has_the_registry_format_and_is_stable() {
-        let g = table_guid();
-        assert_eq!(g.len(), 38);
-        assert_eq!(g, table_guid());
-        let parts: Vec<usize> = g
-            .trim_matches(|c| c == '{' || c == '}')
-            .split('-')
-            .map(str::len)
-            .collect();
-        assert_eq!(parts, vec![8, 4, 4, 4, 12]);
-    }
 }

@@ -1,0 +1,769 @@
+//! The nose gear as an FMU model: the one file that binds [`shimmy_core`] to the FMI
+//! layer ([`FmuModel`]).
+//!
+//! The variable table: the inputs V and F_z, the outputs of
+//! [`shimmy_core::outputs::OUTPUTS`] and the parameters of
+//! [`shimmy_core::params::PARAMETERS`], each with the value reference its declaration
+//! gives; a parameter or output added to the core appears in the FMU, its
+//! `modelDescription.xml` and its documentation without further edits.
+//!
+//! Inputs and their derivatives (`fmi2SetRealInputDerivatives`, order 1) refer to the
+//! start of the next communication step, as FMI 2.0 specifies: over the step the speed
+//! and load are ramped as `u(t) = u(tc) + u'(tc)·(t − tc)` (clipped at 0). After the step
+//! the input values are advanced to their ramped values at the new communication point
+//! (so `fmi2GetReal` on an input returns the value the model used last) and the
+//! derivatives are kept until the importer sets them again: an importer that sets values
+//! and derivatives at every communication point, as the standard intends, gets exactly
+//! what it asks for, and one that sets a ramp once gets that ramp.
+
+use crate::model::{FmuModel, ModelInfo, Notes, StepFailed};
+use crate::variables::{
+    self, Binding, Causality, Dependencies, Initial, VarType, Variability, Variable,
+};
+use shimmy_core::codec::{DecodeError, Reader, Writer};
+use shimmy_core::model::Inputs;
+use shimmy_core::outputs::{InitialDependencies, OutputSpec, OUTPUTS};
+use shimmy_core::params::{
+    find_param, ParamSpec, ParamType, Parameters, Range, Tunability, TyreKind, PARAMETERS,
+    PARAMETER_COUNT,
+};
+use shimmy_core::simulation::{Simulation, StepFailure};
+
+/// `modelIdentifier` and `modelName`.
+pub const MODEL_IDENTIFIER: &str = "NoseGearShimmy";
+
+/// The parameter whose value the importer's tolerance (fmi2SetupExperiment) replaces.
+const TOLERANCE: &str = "tolerance";
+
+/// Work budget of one `fmi2DoStep`, in right-hand-side evaluations: the least any step
+/// gets. With extreme but admissible parameters (b2 = -1e12: finite-time blow-up;
+/// b1 or b2 = -1e12 with the smallest Iz) the adaptive step collapses, and without a
+/// budget a 1 ms DoStep ran for up to 35 s until the integrator's attempt limit ended
+/// it, blocking the importer. Evaluations rather than wall time, so that where a step
+/// stops is deterministic (bit-identical reruns, reproducible tests). 2·10⁶
+/// evaluations take 0.04–0.1 s (20–50 ns each on the reference machine), so a hopeless
+/// short step is refused quickly; that is 8× what the most demanding well-posed
+/// admissible corner measured needs for a 1 ms step (2.5·10⁵: von Schlippe, Iz = 1e-6,
+/// tolerance 1e-14) and over 10⁵× the default model (about 16 per ms).
+pub const DOSTEP_MIN_EVALUATIONS: u64 = 2_000_000;
+
+/// Work budget of one `fmi2DoStep` per simulated second of the step, so that a step is
+/// never refused for being long: a 1000 s step of the default model (about 15 500
+/// evaluations per simulated second at 30 m/s) uses 0.02 % of its budget. Measured
+/// rates: 1.9·10⁵/s for the most demanding realistic case (von Schlippe, 100 m/s,
+/// tolerance 1e-14), 2.4·10⁷/s with b1 = +1e12, 3–4.5·10⁷/s with Iz = 1e-6, 7·10⁷/s
+/// with Iz = 1e-6 and tolerance 1e-14: all within this budget for any step the attempt
+/// limit allows. A model that needs more runs 2–5× slower than real time or worse:
+/// c = 1e9 (an eigenvalue of -1e9/s that an explicit method must resolve: 1.9·10⁹/s),
+/// or von Schlippe with b1 = +1e12 and tolerance 1e-14 (1.4·10⁸/s). Its long steps end
+/// in fmi2Discard and can be retried from a saved FMU state with shorter ones, which
+/// the minimum above covers. The price of the generous rate: a hopeless 1 s step is
+/// refused after 2–3 s of wall time (1.8–2.9 s measured) rather than about 0.5 s
+/// (2·10⁷/s would do that, but would refuse the Iz = 1e-6 and b1 = +1e12 corners at
+/// long steps).
+pub const DOSTEP_EVALUATIONS_PER_SECOND: f64 = 1e8;
+
+/// The evaluation budget of a DoStep of `step` seconds: max(minimum, rate × step). The
+/// integrator's own limit of 5·10⁷ attempted steps per advance still applies above it.
+pub fn dostep_evaluation_budget(step: f64) -> u64 {
+    // `as` saturates: a huge or non-finite product becomes u64::MAX (no budget), and
+    // NaN becomes 0 before max(); do_step only passes finite steps > 0.
+    ((DOSTEP_EVALUATIONS_PER_SECOND * step) as u64).max(DOSTEP_MIN_EVALUATIONS)
+}
+
+/// Default forward speed: above both tyre models' onset speeds, so the default experiment
+/// shows shimmy developing from the 1° initial disturbance.
+pub const DEFAULT_SPEED: f64 = 30.0;
+/// Default vertical load on the wheel (N).
+pub const DEFAULT_LOAD: f64 = shimmy_core::time_history::DEFAULT_LOAD;
+
+const SPEED_RANGE: Range = Range {
+    min: 0.0,
+    max: f64::INFINITY,
+    min_inclusive: true,
+    max_inclusive: false,
+};
+
+/// Admissible vertical load: 10 MN is far above any nose-gear load, and keeps
+/// `cFalpha·Fz` and `cMalpha·Fz` finite for every admissible coefficient (up to 1e6): an
+/// unbounded load let the Somieski side force overflow to inf·0 = NaN.
+pub const MAX_LOAD: f64 = 1e7;
+const LOAD_RANGE: Range = Range {
+    min: 0.0,
+    max: MAX_LOAD,
+    min_inclusive: true,
+    max_inclusive: true,
+};
+
+/// Input indices (the bindings of V and Fz).
+const SPEED: usize = 0;
+const LOAD: usize = 1;
+
+/// What every tyre's loads depend on at t = start, whichever model: the load, the
+/// model choice, the contact geometry and the initial state.
+const CONTACT_DEPENDENCIES: &[&str] = &["Fz", "tyreModel", "a", "sigma", "e", "psi0", "y0"];
+
+/// The initial dependencies of output `v`, as its declaration in the core states them;
+/// for the tyre loads, over every model of the tyre registry.
+fn output_initial_dependencies(v: &Variable) -> Vec<&'static str> {
+    let Binding::Output(i) = v.binding else {
+        return Vec::new();
+    };
+    let Some(spec) = OUTPUTS.get(i) else {
+        return Vec::new();
+    };
+    match spec.initial_dependencies {
+        InitialDependencies::Listed(names) => names.to_vec(),
+        InitialDependencies::TyreLoads {
+            side_force,
+            aligning_moment,
+        } => {
+            let read_by_a_tyre = |name: &str| {
+                TyreKind::all().any(|t| {
+                    let e = t.entry();
+                    (side_force && e.side_force_parameters.contains(&name))
+                        || (aligning_moment && e.aligning_moment_parameters.contains(&name))
+                })
+            };
+            all()
+                .iter()
+                .filter(|v| v.causality != Causality::Output)
+                .map(|v| v.name)
+                .filter(|&name| CONTACT_DEPENDENCIES.contains(&name) || read_by_a_tyre(name))
+                .collect()
+        }
+    }
+}
+
+const fn input(
+    name: &'static str,
+    vr: u32,
+    index: usize,
+    unit: &'static str,
+    start: f64,
+    range: Range,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        name,
+        vr,
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        initial: Initial::NotApplicable,
+        var_type: VarType::Real,
+        unit: Some(unit),
+        display_unit: None,
+        start: Some(start),
+        description,
+        codes: &[],
+        range: Some(range),
+        output_dependencies: &[],
+        initial_dependencies: Dependencies::Listed(&[]),
+        binding: Binding::Input(index),
+    }
+}
+
+const fn output(index: usize, spec: &'static OutputSpec) -> Variable {
+    Variable {
+        name: spec.name,
+        vr: spec.value_reference,
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        initial: Initial::Calculated,
+        var_type: VarType::Real,
+        unit: Some(spec.unit),
+        display_unit: spec.display_unit,
+        start: None,
+        description: spec.description,
+        codes: &[],
+        range: None,
+        output_dependencies: spec.feedthrough,
+        initial_dependencies: Dependencies::Derived(output_initial_dependencies),
+        binding: Binding::Output(index),
+    }
+}
+
+fn parameter(index: usize, spec: &'static ParamSpec) -> Variable {
+    let unit = match spec.unit {
+        "" | "1" => None,
+        u => Some(u),
+    };
+    Variable {
+        name: spec.name,
+        vr: spec.value_reference,
+        causality: Causality::Parameter,
+        variability: match spec.tunability {
+            Tunability::Fixed => Variability::Fixed,
+            Tunability::Tunable => Variability::Tunable,
+        },
+        initial: Initial::Exact,
+        var_type: match spec.value_type {
+            ParamType::Real => VarType::Real,
+            ParamType::Integer => VarType::Integer,
+        },
+        unit,
+        display_unit: spec.display_unit,
+        start: Some(spec.default_value()),
+        description: spec.description,
+        codes: spec.codes,
+        range: Some(spec.range),
+        output_dependencies: &[],
+        initial_dependencies: Dependencies::Listed(&[]),
+        binding: Binding::Parameter(index),
+    }
+}
+
+const SIGNAL_COUNT: usize = 2 + OUTPUTS.len();
+const VARIABLE_COUNT: usize = SIGNAL_COUNT + PARAMETER_COUNT;
+
+/// Inputs and outputs, in value-reference order.
+const SIGNALS: [Variable; SIGNAL_COUNT] = {
+    let speed = input(
+        "V",
+        0,
+        SPEED,
+        "m/s",
+        DEFAULT_SPEED,
+        SPEED_RANGE,
+        "Forward (taxi) speed, >= 0",
+    );
+    let mut table = [speed; SIGNAL_COUNT];
+    table[1] = input(
+        "Fz",
+        1,
+        LOAD,
+        "N",
+        DEFAULT_LOAD,
+        LOAD_RANGE,
+        "Vertical load on the wheel, >= 0",
+    );
+    let mut i = 0;
+    while i < OUTPUTS.len() {
+        table[2 + i] = output(i, &OUTPUTS[i]);
+        i += 1;
+    }
+    table
+};
+
+// Signals are found by indexing (value reference = position): the hot path of an
+// importer reading its outputs after every step.
+const _: () = {
+    let mut i = 0;
+    while i < SIGNAL_COUNT {
+        assert!(SIGNALS[i].vr as usize == i);
+        i += 1;
+    }
+};
+
+/// For each signal's value reference, its output index, or `u8::MAX` for an input:
+/// [`FmuModel::real_output_index`] without a search.
+const OUTPUT_OF_SIGNAL: [u8; SIGNAL_COUNT] = {
+    let mut table = [u8::MAX; SIGNAL_COUNT];
+    let mut vr = 0;
+    while vr < SIGNAL_COUNT {
+        if let Binding::Output(i) = SIGNALS[vr].binding {
+            table[vr] = i as u8;
+        }
+        vr += 1;
+    }
+    table
+};
+
+/// Every variable, in value-reference order. Built once (the parameters' start values
+/// are computed), in static memory rather than on the heap, so that unloading the
+/// library frees it.
+pub fn all() -> &'static [Variable] {
+    static TABLE: std::sync::OnceLock<[Variable; VARIABLE_COUNT]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|i| match i.checked_sub(SIGNAL_COUNT) {
+            None => SIGNALS[i],
+            Some(p) => parameter(p, &PARAMETERS[p]),
+        })
+    })
+}
+
+/// The variable with value reference `vr`, if any.
+#[inline]
+pub fn lookup(vr: u32) -> Option<&'static Variable> {
+    variables::find(all(), vr)
+}
+
+pub fn by_name(name: &str) -> Option<&'static Variable> {
+    variables::find_by_name(all(), name)
+}
+
+/// The GUID of this build's variable table.
+pub fn guid() -> &'static str {
+    // Kept in a fixed-size static rather than a heap `String`: Rust never frees statics,
+    // so each dlopen/dlclose of the library by an importer (FMPy does one per FMU load)
+    // leaked the String (valgrind: "48 bytes definitely lost").
+    static GUID: std::sync::OnceLock<([u8; 64], usize)> = std::sync::OnceLock::new();
+    let (bytes, len) = GUID.get_or_init(|| {
+        let text = variables::table_guid(MODEL_IDENTIFIER, all());
+        let mut bytes = [0u8; 64];
+        let len = text.len().min(bytes.len());
+        bytes[..len].copy_from_slice(&text.as_bytes()[..len]);
+        (bytes, len)
+    });
+    std::str::from_utf8(&bytes[..*len]).unwrap_or("")
+}
+
+/// Speed and load as last set (values at the current communication point) and their
+/// time derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputValues {
+    pub speed: f64,
+    pub speed_rate: f64,
+    pub load: f64,
+    pub load_rate: f64,
+}
+
+impl Default for InputValues {
+    fn default() -> Self {
+        InputValues {
+            speed: DEFAULT_SPEED,
+            speed_rate: 0.0,
+            load: DEFAULT_LOAD,
+            load_rate: 0.0,
+        }
+    }
+}
+
+impl InputValues {
+    fn at(&self, t: f64) -> Inputs {
+        Inputs {
+            t_ref: t,
+            speed: self.speed,
+            speed_rate: self.speed_rate,
+            load: self.load,
+            load_rate: self.load_rate,
+        }
+    }
+
+    fn value(&self, index: usize) -> f64 {
+        if index == LOAD {
+            self.load
+        } else {
+            self.speed
+        }
+    }
+
+    fn set(&mut self, index: usize, v: f64) {
+        if index == LOAD {
+            self.load = v
+        } else {
+            self.speed = v
+        }
+    }
+
+    fn set_rate(&mut self, index: usize, v: f64) {
+        if index == LOAD {
+            self.load_rate = v
+        } else {
+            self.speed_rate = v
+        }
+    }
+
+    fn apply_to(&self, sim: &mut Simulation) {
+        sim.set_inputs(self.speed, self.speed_rate, self.load, self.load_rate);
+    }
+}
+
+/// Where the gear is: being set up (the parameters alone), or running (the simulation,
+/// which holds the parameters): they are stored once.
+// A gear is in one phase or the other for its whole life, and in Running for all of its
+// steps: boxing the simulation would only add an indirection to each.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum Phase {
+    Setup(Parameters),
+    Running(Simulation),
+}
+
+/// The gear behind one FMU instance.
+#[derive(Debug, Clone)]
+pub struct Gear {
+    pub phase: Phase,
+    pub inputs: InputValues,
+    /// Whether the importer set the parameter `tolerance` itself: it then wins over the
+    /// tolerance of fmi2SetupExperiment, whichever of the two came first.
+    pub tolerance_explicit: bool,
+}
+
+impl Default for Gear {
+    fn default() -> Self {
+        Gear {
+            phase: Phase::Setup(Parameters::default()),
+            inputs: InputValues::default(),
+            tolerance_explicit: false,
+        }
+    }
+}
+
+impl Gear {
+    pub fn params(&self) -> &Parameters {
+        match &self.phase {
+            Phase::Setup(p) => p,
+            Phase::Running(sim) => sim.params(),
+        }
+    }
+
+    pub fn simulation(&self) -> Option<&Simulation> {
+        match &self.phase {
+            Phase::Running(sim) => Some(sim),
+            Phase::Setup(_) => None,
+        }
+    }
+}
+
+fn decode_error(e: DecodeError) -> String {
+    e.0
+}
+
+impl FmuModel for Gear {
+    type Outputs = [f64; OUTPUTS.len()];
+
+    fn info() -> ModelInfo {
+        ModelInfo {
+            identifier: MODEL_IDENTIFIER,
+            state_magic: *b"NGS1",
+            default_experiment: [0.0, 10.0, Parameters::default().tolerance, 1e-3],
+            output_derivatives: true,
+        }
+    }
+
+    fn description() -> String {
+        format!(
+            "Aircraft nose-landing-gear shimmy: torsional gear with {} tyre",
+            TyreKind::list_text(|t| t.display_name)
+        )
+    }
+
+    fn guid() -> &'static str {
+        guid()
+    }
+
+    #[inline]
+    fn variables() -> &'static [Variable] {
+        all()
+    }
+
+    #[inline]
+    fn real_output_index(vr: u32) -> Option<usize> {
+        match OUTPUT_OF_SIGNAL.get(vr as usize) {
+            Some(&i) if i != u8::MAX => Some(i as usize),
+            _ => None,
+        }
+    }
+
+    fn input(&self, index: usize) -> f64 {
+        self.inputs.value(index)
+    }
+
+    fn parameter(&self, index: usize) -> f64 {
+        PARAMETERS
+            .get(index)
+            .map_or(f64::NAN, |spec| (spec.get)(self.params()))
+    }
+
+    #[inline]
+    fn outputs(&self, start_time: f64) -> Result<Self::Outputs, String> {
+        match &self.phase {
+            Phase::Running(sim) => Ok(sim.outputs().in_order()),
+            Phase::Setup(p) => Simulation::new(p.clone(), self.inputs.at(start_time), start_time)
+                .map(|s| s.outputs().in_order())
+                .map_err(|e| format!("outputs undefined: {e}")),
+        }
+    }
+
+    fn set_values(
+        &mut self,
+        changes: impl Iterator<Item = (&'static Variable, f64)>,
+        _initialized: bool,
+        notes: &Notes,
+    ) -> Result<(), String> {
+        let mut params = self.params().clone();
+        let mut inputs = self.inputs;
+        let mut params_changed = false;
+        let mut inputs_changed = false;
+        let mut tolerance_set = false;
+        for (v, value) in changes {
+            match v.binding {
+                Binding::Parameter(i) => {
+                    let Some(spec) = PARAMETERS.get(i) else {
+                        return Err(format!("variable '{}' has no parameter", v.name));
+                    };
+                    spec.store(&mut params, value).map_err(|e| {
+                        format!(
+                            "variable '{}' (vr {}): {e}; value kept at its previous setting",
+                            v.name, v.vr
+                        )
+                    })?;
+                    params_changed = true;
+                    tolerance_set |= spec.name == TOLERANCE;
+                }
+                Binding::Input(i) => {
+                    inputs.set(i, value);
+                    inputs_changed = true;
+                }
+                Binding::Output(_) => {}
+            }
+        }
+        if params_changed {
+            params
+                .validate()
+                .map_err(|e| format!("{e}; nothing was changed"))?;
+        }
+        match &mut self.phase {
+            Phase::Running(sim) => {
+                if params_changed {
+                    sim.set_params(params)
+                        .map_err(|e| format!("{e}; nothing was changed"))?;
+                }
+                if inputs_changed {
+                    inputs.apply_to(sim);
+                }
+            }
+            Phase::Setup(p) => *p = params,
+        }
+        self.inputs = inputs;
+        if tolerance_set && !self.tolerance_explicit {
+            self.tolerance_explicit = true;
+            notes.event(&format!(
+                "the parameter '{TOLERANCE}' = {} is in force (set explicitly; a tolerance given to fmi2SetupExperiment does not replace it)",
+                self.params().tolerance
+            ));
+        }
+        Ok(())
+    }
+
+    fn set_input_derivatives(
+        &mut self,
+        derivatives: impl Iterator<Item = (usize, f64)>,
+    ) -> Result<(), String> {
+        let mut inputs = self.inputs;
+        for (i, d) in derivatives {
+            inputs.set_rate(i, d);
+        }
+        if let Phase::Running(sim) = &mut self.phase {
+            if inputs != self.inputs {
+                inputs.apply_to(sim);
+            }
+        }
+        self.inputs = inputs;
+        Ok(())
+    }
+
+    fn output_derivatives(&self) -> Result<Self::Outputs, String> {
+        match &self.phase {
+            Phase::Running(sim) => Ok(sim.output_derivatives().in_order()),
+            Phase::Setup(_) => Err("no simulation yet".into()),
+        }
+    }
+
+    fn setup_experiment(&mut self, tolerance: Option<f64>, notes: &Notes) {
+        // The importer's tolerance is the integrator's, unless the parameter was set;
+        // one outside the parameter's range is brought to its nearest bound.
+        let Some(tol) = tolerance else {
+            return;
+        };
+        let Phase::Setup(params) = &mut self.phase else {
+            return;
+        };
+        if self.tolerance_explicit {
+            notes.event(&format!(
+                "tolerance {tol} not used: the parameter '{TOLERANCE}' = {} was set explicitly and stays in force",
+                params.tolerance
+            ));
+            return;
+        }
+        let range = find_param(TOLERANCE).map(|p| p.range);
+        let used = range.map_or(tol, |r| tol.clamp(r.min, r.max));
+        params.tolerance = used;
+        if used == tol {
+            notes.event(&format!(
+                "the integrator's relative tolerance is the importer's, {tol} (the parameter '{TOLERANCE}' now holds it)"
+            ));
+        } else {
+            notes.warning(&format!(
+                "tolerance {tol} is outside the integrator's range {}; it uses {used} (the parameter '{TOLERANCE}' now holds it)",
+                range.map_or(String::new(), |r| r.to_string())
+            ));
+        }
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        let Phase::Setup(params) = &self.phase else {
+            return Err("already initialised".into());
+        };
+        let sim = Simulation::new(params.clone(), self.inputs.at(start_time), start_time)
+            .map_err(|e| format!("cannot initialise: {e}"))?;
+        self.phase = Phase::Running(sim);
+        Ok(())
+    }
+
+    fn initialized(&self) -> bool {
+        matches!(self.phase, Phase::Running(_))
+    }
+
+    fn do_step(&mut self, current: f64, step: f64) -> Result<(), StepFailed> {
+        let Phase::Running(sim) = &mut self.phase else {
+            return Err(StepFailed {
+                reached: f64::NAN,
+                why: "no simulation (internal inconsistency)".into(),
+            });
+        };
+        let end = current + step;
+        let budget = dostep_evaluation_budget(step);
+        match sim.advance_to_within(end, budget) {
+            Ok(()) => {
+                let i = sim.inputs();
+                self.inputs.speed = i.speed_at(end);
+                self.inputs.load = i.load_at(end);
+                Ok(())
+            }
+            Err(failure) => {
+                let reached = sim.time();
+                let why = match failure {
+                    StepFailure::EvaluationBudget { evaluations, .. } => format!(
+                        "work budget of this DoStep exhausted: integration needed more than \
+                         {budget} right-hand-side evaluations for a {step} s step (budget \
+                         max({DOSTEP_MIN_EVALUATIONS}, {DOSTEP_EVALUATIONS_PER_SECOND:e} per \
+                         simulated second)) and stopped at t = {reached} s after {evaluations} \
+                         evaluations (stiff or extreme parameters?); the instance stays at \
+                         that last accepted point"
+                    ),
+                    other => other.to_string(),
+                };
+                Err(StepFailed { reached, why })
+            }
+        }
+    }
+
+    fn encode(&self, w: &mut Writer) {
+        match &self.phase {
+            Phase::Setup(params) => {
+                w.bool(false);
+                w.u64(PARAMETERS.len() as u64);
+                for spec in PARAMETERS {
+                    w.f64((spec.get)(params));
+                }
+            }
+            Phase::Running(sim) => {
+                w.bool(true);
+                sim.write_state(w);
+            }
+        }
+        let i = self.inputs;
+        w.f64s(&[i.speed, i.speed_rate, i.load, i.load_rate]);
+        w.bool(self.tolerance_explicit);
+    }
+
+    fn decode(r: &mut Reader) -> Result<Self, String> {
+        let running = r.bool("simulation flag").map_err(decode_error)?;
+        let phase = if running {
+            Phase::Running(Simulation::read_state(r).map_err(decode_error)?)
+        } else {
+            let count = r.u64("parameter count").map_err(decode_error)?;
+            if count != PARAMETERS.len() as u64 {
+                return Err(format!(
+                    "state holds {count} parameters, this build has {}",
+                    PARAMETERS.len()
+                ));
+            }
+            let mut params = Parameters::default();
+            for spec in PARAMETERS {
+                let v = r.f64(spec.name).map_err(decode_error)?;
+                spec.store(&mut params, v).map_err(|x| x.to_string())?;
+            }
+            params.validate().map_err(|x| x.to_string())?;
+            Phase::Setup(params)
+        };
+        let [speed, speed_rate, load, load_rate] = r.f64s("inputs").map_err(decode_error)?;
+        let inputs = InputValues {
+            speed,
+            speed_rate,
+            load,
+            load_rate,
+        };
+        let valid = SPEED_RANGE.contains(speed)
+            && LOAD_RANGE.contains(load)
+            && speed_rate.is_finite()
+            && load_rate.is_finite();
+        if !valid {
+            return Err("inputs are not finite and >= 0, or the load exceeds its maximum".into());
+        }
+        let tolerance_explicit = r.bool("tolerance flag").map_err(decode_error)?;
+        if let Phase::Running(sim) = &phase {
+            let i = sim.inputs();
+            if !(i.load.abs() <= MAX_LOAD && i.load_rate.is_finite()) {
+                return Err("the simulation's load exceeds its maximum".into());
+            }
+            // Individually valid values can still be inconsistent (e.g. a branch of the
+            // tyre law that does not match the state): never accept a state whose
+            // outputs are not finite.
+            let o = sim.outputs();
+            let all = o.in_order().into_iter().chain([o.speed, o.load]);
+            if !all.into_iter().all(f64::is_finite) {
+                return Err("the state's outputs are not finite (inconsistent state)".into());
+            }
+        }
+        Ok(Gear {
+            phase,
+            inputs,
+            tolerance_explicit,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_are_unique_and_lookup_agrees() {
+        let all = all();
+        for (i, v) in all.iter().enumerate() {
+            assert_eq!(lookup(v.vr).map(|l| l.name), Some(v.name));
+            for w in &all[i + 1..] {
+                assert_ne!(v.vr, w.vr);
+                assert_ne!(v.name, w.name);
+            }
+        }
+        assert!(lookup(11).is_none());
+        let past_the_last = PARAMETERS.iter().map(|p| p.value_reference).max().unwrap() + 1;
+        assert!(lookup(past_the_last).is_none());
+        assert!(lookup(99).is_none());
+    }
+
+    #[test]
+    fn dependencies_name_inputs_or_exact_parameters() {
+        for v in all() {
+            for d in v.output_dependencies {
+                let k = by_name(d).unwrap_or_else(|| panic!("{d}"));
+                assert_eq!(k.causality, Causality::Input, "{} -> {d}", v.name);
+            }
+            for d in v.initial_dependency_names() {
+                let k = by_name(d).unwrap_or_else(|| panic!("{d}"));
+                assert!(
+                    k.causality == Causality::Input || k.initial == Initial::Exact,
+                    "{} -> {d}",
+                    v.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn guid_has_the_registry_format_and_is_stable() {
+        let g = guid();
+        assert_eq!(g.len(), 38);
+        assert_eq!(g, variables::table_guid(MODEL_IDENTIFIER, all()));
+        let parts: Vec<usize> = g
+            .trim_matches(|c| c == '{' || c == '}')
+            .split('-')
+            .map(str::len)
+            .collect();
+        assert_eq!(parts, vec![8, 4, 4, 4, 12]);
+    }
+}
