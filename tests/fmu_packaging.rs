@@ -3,7 +3,7 @@
 use nose_gear_shimmy::fmi::api::EXPORTED;
 use nose_gear_shimmy::packaging::library::GlibcVersion;
 use nose_gear_shimmy::packaging::{
-    binary_entry, check_entry_name, entry_names, read_entry, write_fmu,
+    binary_entry, check_entry_name, entry_names, read_entry, write_fmu, PackagingError,
 };
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -95,8 +95,14 @@ fn multi_platform_fmu_has_the_standard_layout() {
         ]
     )
     .is_err());
-    assert!(write_fmu(&out, &[("amiga".into(), so.clone())]).is_err());
-    assert!(write_fmu(&out, &[("linux64".into(), dir.join("missing.so"))]).is_err());
+    assert!(matches!(
+        write_fmu(&out, &[("amiga".into(), so.clone())]),
+        Err(PackagingError::Request(_))
+    ));
+    assert!(matches!(
+        write_fmu(&out, &[("linux64".into(), dir.join("missing.so"))]),
+        Err(PackagingError::Io { action: "read", .. })
+    ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -106,6 +112,11 @@ fn assert_refused(binaries: &[(String, PathBuf)], expected: &str) {
     let dir = scratch("refused-out");
     let out = dir.join("NoseGearShimmy.fmu");
     let err = write_fmu(&out, binaries).unwrap_err();
+    assert!(
+        matches!(err, PackagingError::Library(_)),
+        "a library refusal: {err:?}"
+    );
+    let err = err.to_string();
     let named = binaries
         .iter()
         .any(|(_, p)| err.contains(&p.display().to_string()));
@@ -145,7 +156,9 @@ fn files_that_are_not_the_platforms_shared_library_are_refused() {
         &[p("linux64", &good), p("win64", &text)],
         "not a shared library for win64",
     );
-    let exe = write_fmu(&scratch("exe").join("x.fmu"), &[p("linux64", &executable)]).unwrap_err();
+    let exe = write_fmu(&scratch("exe").join("x.fmu"), &[p("linux64", &executable)])
+        .unwrap_err()
+        .to_string();
     assert!(exe.contains("program"), "{exe}");
     let mingw = "x86_64-w64-mingw32-gcc";
     if have(mingw) {

@@ -115,7 +115,7 @@ pub fn run(args: &FmuArgs) -> CliResult {
                 "--binary '{b}' must be PLATFORM=PATH, e.g. win64=NoseGearShimmy.dll"
             ))
         })?;
-        packaging::binary_entry(platform).map_err(CliError::Usage)?;
+        packaging::binary_entry(platform).map_err(|e| CliError::Usage(e.to_string()))?;
         // Refused before anything is built or written.
         let bytes = std::fs::read(path)
             .map_err(|e| CliError::Failed(format!("cannot read {path}: {e}")))?;
@@ -129,9 +129,10 @@ pub fn run(args: &FmuArgs) -> CliResult {
             binaries.push((h.to_string(), own_library(args.no_build)?));
         }
     }
-    let libraries = packaging::write_fmu(&args.out, &binaries).map_err(CliError::Failed)?;
+    let libraries =
+        packaging::write_fmu(&args.out, &binaries).map_err(|e| CliError::Failed(e.to_string()))?;
     println!("wrote {}", args.out.display());
-    for name in packaging::entry_names(&args.out).map_err(CliError::Failed)? {
+    for name in packaging::entry_names(&args.out).map_err(|e| CliError::Failed(e.to_string()))? {
         let library = libraries
             .iter()
             .find(|l| packaging::binary_entry(l.platform).is_ok_and(|e| e == name));
@@ -159,25 +160,26 @@ pub fn run(args: &FmuArgs) -> CliResult {
 
 #[cfg(unix)]
 fn show_working(fmu: &Path) -> CliResult {
-    let fail = |m: String| CliError::Failed(format!("packaged FMU check failed: {m}"));
-    let xml = packaging::read_entry(fmu, "modelDescription.xml").map_err(fail)?;
+    let fail =
+        |m: &dyn std::fmt::Display| CliError::Failed(format!("packaged FMU check failed: {m}"));
+    let xml = packaging::read_entry(fmu, "modelDescription.xml").map_err(|e| fail(&e))?;
     let xml = String::from_utf8_lossy(&xml);
     let guid = xml
         .split("guid=\"")
         .nth(1)
         .and_then(|s| s.split('"').next())
-        .ok_or_else(|| fail("no guid in modelDescription.xml".into()))?
+        .ok_or_else(|| fail(&"no guid in modelDescription.xml"))?
         .to_string();
     let entry = format!("binaries/linux64/{MODEL_IDENTIFIER}.so");
-    let lib = packaging::read_entry(fmu, &entry).map_err(fail)?;
+    let lib = packaging::read_entry(fmu, &entry).map_err(|e| fail(&e))?;
     let dir = std::env::temp_dir().join(format!("shimmy-fmu-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| fail(e.to_string()))?;
+    std::fs::create_dir_all(&dir).map_err(|e| fail(&e))?;
     let so = dir.join(format!("{MODEL_IDENTIFIER}.so"));
-    std::fs::write(&so, lib).map_err(|e| fail(e.to_string()))?;
+    std::fs::write(&so, lib).map_err(|e| fail(&e))?;
     let started = std::time::Instant::now();
     let report = packaging::loader::smoke_run(&so, &guid, 30.0, 1.0, 1e-3);
     let _ = std::fs::remove_dir_all(&dir);
-    let r = report.map_err(fail)?;
+    let r = report.map_err(|e| fail(&e))?;
     println!(
         "checked {entry} (extracted, dlopen): {}/{} FMI symbols, platform \"{}\", version \"{}\"",
         r.symbols_found,

@@ -12,8 +12,74 @@ use shimmy_core::params::TyreKind;
 use shimmy_fmu::model_description::model_description_xml;
 use shimmy_fmu::variables::{Causality, VarType};
 use shimmy_fmu::MODEL_IDENTIFIER;
+use std::fmt;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+
+/// Why an FMU could not be written or read.
+#[derive(Debug)]
+pub enum PackagingError {
+    /// What was asked is wrong: an unknown or repeated platform, no binary, a bad
+    /// entry name.
+    Request(String),
+    /// A file could not be read, created or written.
+    Io {
+        action: &'static str,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The zip archive (`entry` when one entry is concerned).
+    Zip {
+        entry: Option<String>,
+        source: zip::result::ZipError,
+    },
+    /// A binary that is not a shared library of its platform exporting the FMI API.
+    Library(library::LibraryError),
+    /// The model description could not be generated.
+    ModelDescription(String),
+    /// The packaged library did not load or run in the self-check.
+    SelfCheck(String),
+}
+
+impl fmt::Display for PackagingError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PackagingError::Request(m)
+            | PackagingError::ModelDescription(m)
+            | PackagingError::SelfCheck(m) => f.write_str(m),
+            PackagingError::Io {
+                action,
+                path,
+                source,
+            } => write!(f, "cannot {action} {}: {source}", path.display()),
+            PackagingError::Zip {
+                entry: Some(name),
+                source,
+            } => write!(f, "{name}: {source}"),
+            PackagingError::Zip {
+                entry: None,
+                source,
+            } => write!(f, "zip: {source}"),
+            PackagingError::Library(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for PackagingError {}
+
+fn io_error(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> PackagingError {
+    let path = path.to_path_buf();
+    move |source| PackagingError::Io {
+        action,
+        path,
+        source,
+    }
+}
+
+fn zip_error(entry: Option<&str>) -> impl FnOnce(zip::result::ZipError) -> PackagingError {
+    let entry = entry.map(String::from);
+    move |source| PackagingError::Zip { entry, source }
+}
 
 /// Platforms of FMI 2.0 (`binaries/<platform>/`) and their library suffixes.
 pub const PLATFORMS: &[(&str, &str)] = &[
@@ -25,24 +91,26 @@ pub const PLATFORMS: &[(&str, &str)] = &[
 ];
 
 /// The zip entry name of the library for `platform`.
-pub fn binary_entry(platform: &str) -> Result<String, String> {
+pub fn binary_entry(platform: &str) -> Result<String, PackagingError> {
     let (_, ext) = PLATFORMS
         .iter()
         .find(|(p, _)| *p == platform)
         .ok_or_else(|| {
             let known: Vec<&str> = PLATFORMS.iter().map(|(p, _)| *p).collect();
-            format!(
+            PackagingError::Request(format!(
                 "unknown platform '{platform}' (known: {})",
                 known.join(", ")
-            )
+            ))
         })?;
     Ok(format!("binaries/{platform}/{MODEL_IDENTIFIER}.{ext}"))
 }
 
 /// Zip entry names must be relative, forward-slashed and not hidden.
-pub fn check_entry_name(name: &str) -> Result<(), String> {
+pub fn check_entry_name(name: &str) -> Result<(), PackagingError> {
     if name.starts_with('/') || name.starts_with('.') || name.contains('\\') || name.is_empty() {
-        return Err(format!("invalid zip entry name '{name}'"));
+        return Err(PackagingError::Request(format!(
+            "invalid zip entry name '{name}'"
+        )));
     }
     Ok(())
 }
@@ -50,25 +118,29 @@ pub fn check_entry_name(name: &str) -> Result<(), String> {
 /// Writes the FMU to `out` with the given (platform, library path) binaries, each
 /// checked to be a shared library for its platform that exports every FMI function.
 /// Nothing is written unless every binary passes. Returns what each binary needs.
-pub fn write_fmu(out: &Path, binaries: &[(String, PathBuf)]) -> Result<Vec<LibraryInfo>, String> {
+pub fn write_fmu(
+    out: &Path,
+    binaries: &[(String, PathBuf)],
+) -> Result<Vec<LibraryInfo>, PackagingError> {
     if binaries.is_empty() {
-        return Err("no binary to package".into());
+        return Err(PackagingError::Request("no binary to package".into()));
     }
     let mut libraries: Vec<(String, Vec<u8>)> = Vec::new();
     let mut infos = Vec::new();
     for (platform, path) in binaries {
         let name = binary_entry(platform)?;
         if libraries.iter().any(|(n, _)| *n == name) {
-            return Err(format!("platform '{platform}' given twice"));
+            return Err(PackagingError::Request(format!(
+                "platform '{platform}' given twice"
+            )));
         }
-        let bytes =
-            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let bytes = std::fs::read(path).map_err(io_error("read", path))?;
         let info = library::inspect(path, &bytes, platform, &shimmy_fmu::api::EXPORTED)
-            .map_err(|e| e.to_string())?;
+            .map_err(PackagingError::Library)?;
         infos.push(info);
         libraries.push((name, bytes));
     }
-    let xml = model_description_xml()?;
+    let xml = model_description_xml().map_err(PackagingError::ModelDescription)?;
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes()),
         (
@@ -78,45 +150,41 @@ pub fn write_fmu(out: &Path, binaries: &[(String, PathBuf)]) -> Result<Vec<Libra
     ];
     entries.extend(libraries);
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(io_error("create", dir))?;
     }
     let tmp = out.with_extension("fmu.partial");
-    let file =
-        std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
+    let file = std::fs::File::create(&tmp).map_err(io_error("create", &tmp))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .unix_permissions(0o644);
-    let zerr = |e: zip::result::ZipError| format!("zip: {e}");
     for (name, bytes) in &entries {
         check_entry_name(name)?;
-        zip.start_file(name.as_str(), options).map_err(zerr)?;
-        zip.write_all(bytes).map_err(|e| format!("zip: {e}"))?;
+        zip.start_file(name.as_str(), options)
+            .map_err(zip_error(None))?;
+        zip.write_all(bytes).map_err(io_error("write", &tmp))?;
     }
-    zip.finish().map_err(zerr)?;
-    std::fs::rename(&tmp, out).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    zip.finish().map_err(zip_error(None))?;
+    std::fs::rename(&tmp, out).map_err(io_error("write", out))?;
     Ok(infos)
 }
 
 /// Reads one entry of a zip file.
-pub fn read_entry(fmu: &Path, name: &str) -> Result<Vec<u8>, String> {
-    let file =
-        std::fs::File::open(fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("zip: {e}"))?;
-    let mut entry = zip.by_name(name).map_err(|e| format!("{name}: {e}"))?;
+pub fn read_entry(fmu: &Path, name: &str) -> Result<Vec<u8>, PackagingError> {
+    let file = std::fs::File::open(fmu).map_err(io_error("open", fmu))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(zip_error(None))?;
+    let mut entry = zip.by_name(name).map_err(zip_error(Some(name)))?;
     let mut bytes = Vec::new();
     entry
         .read_to_end(&mut bytes)
-        .map_err(|e| format!("{name}: {e}"))?;
+        .map_err(|e| zip_error(Some(name))(e.into()))?;
     Ok(bytes)
 }
 
 /// Names of the entries of a zip file.
-pub fn entry_names(fmu: &Path) -> Result<Vec<String>, String> {
-    let file =
-        std::fs::File::open(fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
-    let zip = zip::ZipArchive::new(file).map_err(|e| format!("zip: {e}"))?;
+pub fn entry_names(fmu: &Path) -> Result<Vec<String>, PackagingError> {
+    let file = std::fs::File::open(fmu).map_err(io_error("open", fmu))?;
+    let zip = zip::ZipArchive::new(file).map_err(zip_error(None))?;
     Ok(zip.file_names().map(String::from).collect())
 }
 
@@ -474,6 +542,17 @@ pub mod loader {
     /// Resolves all 34 symbols, then runs `duration` s at `speed` m/s with `step` s
     /// communication steps; the ψ amplitude is half the peak-to-peak over the last half.
     pub fn smoke_run(
+        lib_path: &Path,
+        guid: &str,
+        speed: f64,
+        duration: f64,
+        step: f64,
+    ) -> Result<SmokeReport, super::PackagingError> {
+        smoke_run_inner(lib_path, guid, speed, duration, step)
+            .map_err(super::PackagingError::SelfCheck)
+    }
+
+    fn smoke_run_inner(
         lib_path: &Path,
         guid: &str,
         speed: f64,

@@ -33,6 +33,65 @@ use super::variables::fnv1a64;
 use shimmy_core::codec::{Reader, Writer};
 
 pub const VERSION: u32 = 4;
+
+/// Why bytes are not an FMU state this build can restore.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StateError {
+    Truncated {
+        len: usize,
+    },
+    BadMagic {
+        model: &'static str,
+    },
+    Version {
+        found: u32,
+    },
+    Length {
+        payload: usize,
+        header: u64,
+    },
+    Checksum,
+    /// A field is missing, out of range, or bytes are left over.
+    Field(String),
+    /// The state-machine state does not fit the data (Fatal, or initialised data in a
+    /// state before initialisation).
+    Inconsistent(String),
+    /// The model's part was refused by the model.
+    Model(String),
+}
+
+impl std::fmt::Display for StateError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StateError::Truncated { len } => write!(
+                f,
+                "{len} bytes is shorter than the {HEADER_LEN}-byte header (truncated)"
+            ),
+            StateError::BadMagic { model } => write!(f, "bad magic: not a {model} FMU state"),
+            StateError::Version { found } => write!(
+                f,
+                "format version {found} is not supported (this build reads {VERSION}; a state \
+                 serialized by another version of this FMU cannot be restored)"
+            ),
+            StateError::Length { payload, header } => write!(
+                f,
+                "payload is {payload} bytes, header says {header} (truncated or padded)"
+            ),
+            StateError::Checksum => f.write_str("checksum mismatch (corrupted)"),
+            StateError::Field(m) | StateError::Inconsistent(m) | StateError::Model(m) => {
+                f.write_str(m)
+            }
+        }
+    }
+}
+
+impl std::error::Error for StateError {}
+
+impl From<shimmy_core::codec::DecodeError> for StateError {
+    fn from(e: shimmy_core::codec::DecodeError) -> Self {
+        StateError::Field(e.0)
+    }
+}
 pub const HEADER_LEN: usize = 24;
 const FNV_SEED: u64 = 0xcbf2_9ce4_8422_2325;
 
@@ -66,63 +125,61 @@ pub fn encode<M: FmuModel>(core: &Core<M>) -> Vec<u8> {
     out
 }
 
-pub fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Core<M>, String> {
+pub fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Core<M>, StateError> {
     let info = M::info();
     if bytes.len() < HEADER_LEN {
-        return Err(format!(
-            "{} bytes is shorter than the {HEADER_LEN}-byte header (truncated)",
-            bytes.len()
-        ));
+        return Err(StateError::Truncated { len: bytes.len() });
     }
     if bytes[0..4] != info.state_magic {
-        return Err(format!("bad magic: not a {} FMU state", info.identifier));
+        return Err(StateError::BadMagic {
+            model: info.identifier,
+        });
     }
     let mut h = Reader::new(&bytes[4..HEADER_LEN]);
-    let version = h.u32("version").map_err(|e| e.0)?;
+    let version = h.u32("version")?;
     if version != VERSION {
-        return Err(format!(
-            "format version {version} is not supported (this build reads {VERSION}; a state \
-             serialized by another version of this FMU cannot be restored)"
-        ));
+        return Err(StateError::Version { found: version });
     }
-    let len = h.u64("length").map_err(|e| e.0)?;
-    let checksum = h.u64("checksum").map_err(|e| e.0)?;
+    let len = h.u64("length")?;
+    let checksum = h.u64("checksum")?;
     let payload = &bytes[HEADER_LEN..];
     if payload.len() as u64 != len {
-        return Err(format!(
-            "payload is {} bytes, header says {len} (truncated or padded)",
-            payload.len()
-        ));
+        return Err(StateError::Length {
+            payload: payload.len(),
+            header: len,
+        });
     }
     if fnv1a64(FNV_SEED, payload) != checksum {
-        return Err("checksum mismatch (corrupted)".into());
+        return Err(StateError::Checksum);
     }
     let mut r = Reader::new(payload);
-    let e = |d: shimmy_core::codec::DecodeError| d.0;
-    let state = FmuState::from_code(r.u8("state").map_err(e)?).ok_or("invalid state code")?;
+    let state = FmuState::from_code(r.u8("state")?)
+        .ok_or_else(|| StateError::Field("invalid state code".into()))?;
     if state == FmuState::Fatal {
         // fmi2GetFMUstate is refused in Fatal: no state of this FMU holds it, and
         // restoring one must not make a healthy instance unusable.
-        return Err("state code Fatal: no FMU state can hold it".into());
+        return Err(StateError::Inconsistent(
+            "state code Fatal: no FMU state can hold it".into(),
+        ));
     }
-    let start_time = r.f64("start time").map_err(e)?;
-    let has_stop = r.bool("stop flag").map_err(e)?;
-    let stop = r.f64("stop time").map_err(e)?;
-    let time = r.f64("time").map_err(e)?;
-    let last_successful_time = r.f64("last successful time").map_err(e)?;
+    let start_time = r.f64("start time")?;
+    let has_stop = r.bool("stop flag")?;
+    let stop = r.f64("stop time")?;
+    let time = r.f64("time")?;
+    let last_successful_time = r.f64("last successful time")?;
     if ![start_time, stop, time, last_successful_time]
         .iter()
         .all(|t| t.is_finite())
     {
-        return Err("times are not finite".into());
+        return Err(StateError::Field("times are not finite".into()));
     }
-    let model = M::decode(&mut r)?;
-    r.finish().map_err(e)?;
+    let model = M::decode(&mut r).map_err(StateError::Model)?;
+    r.finish()?;
     let initialized = model.initialized();
     if state != FmuState::Error && initialized != states_with_simulation(state) {
-        return Err(format!(
+        return Err(StateError::Inconsistent(format!(
             "state {state:?} inconsistent with simulation flag {initialized}"
-        ));
+        )));
     }
     Ok(Core {
         state,
@@ -145,13 +202,18 @@ mod tests {
         let mut bytes = encode(&Core::<Gear>::default());
         bytes[4..8].copy_from_slice(&3u32.to_le_bytes());
         let e = decode::<Gear>(&bytes).unwrap_err();
+        assert_eq!(e, StateError::Version { found: 3 });
         assert!(
-            e.contains("format version 3 is not supported (this build reads 4"),
+            e.to_string()
+                .contains("format version 3 is not supported (this build reads 4"),
             "{e}"
         );
         bytes[0] = b'X';
         let e = decode::<Gear>(&bytes).unwrap_err();
-        assert!(e.contains("not a NoseGearShimmy FMU state"), "{e}");
+        assert!(
+            e.to_string().contains("not a NoseGearShimmy FMU state"),
+            "{e}"
+        );
     }
 
     #[test]
