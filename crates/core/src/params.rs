@@ -239,6 +239,22 @@ pub struct ParamSpec {
     pub set: fn(&mut Parameters, f64) -> Result<(), ParamError>,
 }
 
+/// `description`, and for an integer code the meaning of each code after it:
+/// `Tyre model: 1 = Somieski (nonlinear), 2 = von Schlippe (…)`.
+pub fn describe_codes(description: &str, codes: &[CodeName]) -> String {
+    if codes.is_empty() {
+        return description.to_string();
+    }
+    let codes: Vec<String> = codes
+        .iter()
+        .map(|c| match c.summary {
+            "" => format!("{} = {}", c.code, c.name),
+            s => format!("{} = {} ({s})", c.code, c.name),
+        })
+        .collect();
+    format!("{description}: {}", codes.join(", "))
+}
+
 /// One value of an integer code and what it selects.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct CodeName {
@@ -256,18 +272,7 @@ impl ParamSpec {
     /// The description, with the codes' meanings for an integer code:
     /// `Tyre model: 1 = Somieski (nonlinear), 2 = von Schlippe (…)`.
     pub fn full_description(&self) -> String {
-        if self.codes.is_empty() {
-            return self.description.to_string();
-        }
-        let codes: Vec<String> = self
-            .codes
-            .iter()
-            .map(|c| match c.summary {
-                "" => format!("{} = {}", c.code, c.name),
-                s => format!("{} = {} ({s})", c.code, c.name),
-            })
-            .collect();
-        format!("{}: {}", self.description, codes.join(", "))
+        describe_codes(self.description, self.codes)
     }
 
     /// Checks `value` and stores it in `p`; on error `p` is unchanged.

@@ -2,7 +2,7 @@
 //! value reference, range text, the GUID. A model provides its table through
 //! [`crate::model::FmuModel::variables`]; the gear's is built in [`crate::gear`].
 
-use shimmy_core::params::{CodeName, Range};
+use shimmy_core::params::{describe_codes, CodeName, Range};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
@@ -120,18 +120,7 @@ impl Variable {
     /// The description as the model description and the documentation show it (with
     /// the meaning of each code of an integer code).
     pub fn full_description(&self) -> String {
-        if self.codes.is_empty() {
-            return self.description.to_string();
-        }
-        let codes: Vec<String> = self
-            .codes
-            .iter()
-            .map(|c| match c.summary {
-                "" => format!("{} = {}", c.code, c.name),
-                s => format!("{} = {} ({s})", c.code, c.name),
-            })
-            .collect();
-        format!("{}: {}", self.description, codes.join(", "))
+        describe_codes(self.description, self.codes)
     }
 
     /// The names of what this variable depends on during initialisation.
