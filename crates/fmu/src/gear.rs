@@ -606,6 +606,7 @@ impl FmuModel for Gear {
         matches!(self.phase, Phase::Running(_))
     }
 
+    #[inline]
     fn do_step(&mut self, current: f64, step: f64) -> Result<(), StepFailed> {
         let Phase::Running(sim) = &mut self.phase else {
             return Err(StepFailed {

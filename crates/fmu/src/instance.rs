@@ -284,11 +284,17 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
+    #[inline]
     fn outputs(&self, function: &str) -> Result<M::Outputs, fmi2Status> {
-        self.core
-            .model
-            .outputs(self.core.start_time)
-            .map_err(|e| self.error(function, &e))
+        match self.core.model.outputs(self.core.start_time) {
+            Ok(o) => Ok(o),
+            Err(e) => Err(self.refuse_outputs(function, &e)),
+        }
+    }
+
+    #[cold]
+    fn refuse_outputs(&self, function: &str, why: &str) -> fmi2Status {
+        self.error(function, why)
     }
 
     fn get_values(&self, function: &str, vrs: &[u32], out: &mut [f64], t: VarType) -> fmi2Status {
