@@ -173,6 +173,12 @@ pub fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Core<M>, StateError> {
     {
         return Err(StateError::Field("times are not finite".into()));
     }
+    if !has_stop && stop != 0.0 {
+        // encode writes 0 there: anything else is not a state this FMU wrote.
+        return Err(StateError::Field(
+            "a stop time without the stop flag".into(),
+        ));
+    }
     let model = M::decode(&mut r).map_err(StateError::Model)?;
     r.finish()?;
     let initialized = model.initialized();

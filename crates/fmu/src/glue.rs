@@ -21,7 +21,11 @@ use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
-const STATE_MAGIC: u64 = 0x4e47_5331_5354_4154; // "NGS1STAT"
+/// The first eight bytes of a live FMU state of model `M`: its state magic and "STAT".
+fn state_magic<M: FmuModel>() -> u64 {
+    let [a, b, c, d] = M::info().state_magic;
+    u64::from_le_bytes([a, b, c, d, b'S', b'T', b'A', b'T'])
+}
 
 /// What an `fmi2FMUstate` points to. `repr(C)` keeps `magic` at offset 0, so checking a
 /// pointer that is not one of ours reads only its first 8 bytes (with Rust's layout the
@@ -444,7 +448,7 @@ unsafe fn state_box<'a, M: FmuModel>(s: fmi2FMUstate) -> Option<&'a mut StateBox
         return None;
     }
     let b = &mut *(s as *mut StateBox<M>);
-    (b.magic == STATE_MAGIC).then_some(b)
+    (b.magic == state_magic::<M>()).then_some(b)
 }
 
 /// Stores `core` in `*slot`: reusing the state it points to, or allocating one.
@@ -456,7 +460,7 @@ unsafe fn store_state<M: FmuModel>(
 ) -> fmi2Status {
     if (*slot).is_null() {
         *slot = Box::into_raw(Box::new(StateBox {
-            magic: STATE_MAGIC,
+            magic: state_magic::<M>(),
             core,
         })) as fmi2FMUstate;
         return fmi2OK;
@@ -815,6 +819,14 @@ macro_rules! __fmi2_export_each {
                 $crate::glue::$name::<$model>($($arg),*)
             }
         )*
+
+        /// The exported functions above as a table: what an importer that loads this
+        /// library sees.
+        pub fn exported_functions() -> $crate::glue::Fmi2Functions {
+            $crate::glue::Fmi2Functions {
+                $($name,)*
+            }
+        }
     };
 }
 

@@ -42,7 +42,12 @@ impl<M: FmuModel> Default for Core<M> {
     }
 }
 
-const INSTANCE_MAGIC: u64 = 0x4e47_5331_494e_5354; // "NGS1INST"
+/// The first eight bytes of a live instance of model `M`: its state magic and "INST",
+/// so that a component of another model (or anything else) is refused, not misread.
+fn instance_magic<M: FmuModel>() -> u64 {
+    let [a, b, c, d] = M::info().state_magic;
+    u64::from_le_bytes([a, b, c, d, b'I', b'N', b'S', b'T'])
+}
 
 /// `repr(C)` keeps `magic` at offset 0 (see `glue::StateBox`): validating a component
 /// pointer reads only its first 8 bytes.
@@ -88,7 +93,7 @@ const KEPT: usize = 8;
 impl<M: FmuModel> Instance<M> {
     pub fn new(name: &str, logger: Logger, resource_dir: Option<PathBuf>) -> Self {
         Instance {
-            magic: INSTANCE_MAGIC,
+            magic: instance_magic::<M>(),
             name: name.to_string(),
             logger,
             resource_dir,
@@ -98,7 +103,7 @@ impl<M: FmuModel> Instance<M> {
 
     /// Whether this looks like a live instance made by [`Instance::new`].
     pub fn is_valid(&self) -> bool {
-        self.magic == INSTANCE_MAGIC
+        self.magic == instance_magic::<M>()
     }
 
     pub fn invalidate(&mut self) {
@@ -639,6 +644,12 @@ impl<M: FmuModel> Instance<M> {
             );
         }
         let end = current + step;
+        if !end.is_finite() {
+            return self.error(
+                F,
+                &format!("step from {current} s by {step} s ends at {end} s, which is not a time"),
+            );
+        }
         if end <= t {
             return self.error(
                 F,

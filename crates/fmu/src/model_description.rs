@@ -16,7 +16,8 @@ pub const GENERATION_DATE_AND_TIME: &str = "2026-01-01T00:00:00Z";
 /// SI base-unit exponents: kg, m, s, A, K, mol, cd, rad.
 type Exponents = [i32; 8];
 
-/// Every unit the table uses, with its SI base units.
+/// The units a model's table may use, with their SI base units (a unit outside this list
+/// makes `model_description_xml_of` fail, naming it).
 pub const UNITS: &[(&str, Exponents)] = &[
     ("m", [0, 1, 0, 0, 0, 0, 0, 0]),
     ("m/s", [0, 1, -1, 0, 0, 0, 0, 0]),
@@ -33,6 +34,10 @@ pub const UNITS: &[(&str, Exponents)] = &[
     ("1/rad", [0, 0, 0, 0, 0, 0, 0, -1]),
     ("m/rad", [0, 1, 0, 0, 0, 0, 0, -1]),
     ("s", [0, 0, 1, 0, 0, 0, 0, 0]),
+    ("kg", [1, 0, 0, 0, 0, 0, 0, 0]),
+    ("m/s2", [0, 1, -2, 0, 0, 0, 0, 0]),
+    ("N/m", [1, 0, -2, 0, 0, 0, 0, 0]),
+    ("N.s/m", [1, 0, -1, 0, 0, 0, 0, 0]),
 ];
 
 /// Display units: (unit, display unit, factor) with display = factor · SI value.
