@@ -1,5 +1,14 @@
 //! Randomized call-sequence fuzzing of the 34 exported FMI 2.0 functions.
 //!
+//! The harness is written against a function table (`Fmi2Functions`) and a model's
+//! variable table, generic over the model (`World<M: FmuModel>`), and runs twice with
+//! the same sequences: for the gear through its exported C functions
+//! (`nose_gear_shimmy::fmi::api`, gathered by `api::exported_functions()`), and for
+//! the test-only damped oscillator of `tests/support/oscillator.rs` through
+//! `Fmi2Functions::of::<Oscillator>()`, the generic functions the exports forward to.
+//! What the table does not say (ordinary input values, unknown references, whether a
+//! tolerance draws a warning) is the model's `Profile`.
+//!
 //! A deterministic seeded driver (stable Rust has no libFuzzer/sanitizers) calls the
 //! C API the way a careless or hostile master would: random sequences of all 34
 //! functions, NULL components and arrays, huge `nvr` with NULL arrays, unknown value
@@ -27,25 +36,33 @@
 //! (default 60) from base seed `FUZZ_SEED` (default fixed); every other generated
 //! sequence is "guided" (seed bit 62 set: half of its calls move the target on from its
 //! state, reaching long stepping runs, failed steps and terminations); seeds in
-//! `tests/fuzz_corpus/seeds.txt` always run first. A failure prints the seed and the
-//! call trace; `FUZZ_SEED=<seed> FUZZ_ITERATIONS=1` replays it.
+//! `tests/fuzz_corpus/seeds.txt` always run first, for both models. A failure prints
+//! the model, the seed and the call trace; `FUZZ_SEED=<seed> FUZZ_ITERATIONS=1` replays
+//! it (with the test's name to replay one model only).
 
 #![allow(non_upper_case_globals)]
 
 mod reliability_support;
 
-use nose_gear_shimmy::fmi::api::*;
+#[path = "support/oscillator.rs"]
+mod oscillator;
+
 use nose_gear_shimmy::fmi::fmu_state;
-use nose_gear_shimmy::fmi::gear::{self, Gear};
+use nose_gear_shimmy::fmi::gear::Gear;
+use nose_gear_shimmy::fmi::glue::Fmi2Functions;
 use nose_gear_shimmy::fmi::instance::Instance;
 use nose_gear_shimmy::fmi::logging::Category;
 use nose_gear_shimmy::fmi::model::FmuModel;
 use nose_gear_shimmy::fmi::state_machine::FmuState;
 use nose_gear_shimmy::fmi::types::*;
-use nose_gear_shimmy::fmi::variables::{self, fnv1a64, Causality, VarType, Variability};
-use reliability_support::*;
+use nose_gear_shimmy::fmi::variables::{
+    self, fnv1a64, Binding, Causality, VarType, Variability, Variable,
+};
+use oscillator::Oscillator;
+use reliability_support::{callbacks, env_or, LogSink, Rng, V};
 use std::collections::BTreeMap;
 use std::ffi::CString;
+use std::marker::PhantomData;
 use std::os::raw::c_void;
 use std::ptr::{null, null_mut};
 use std::time::{Duration, Instant};
@@ -227,7 +244,7 @@ impl Model {
             stop: None,
         }
     }
-    fn from_core(inst: &Instance<Gear>) -> Model {
+    fn from_core<M>(inst: &Instance<M>) -> Model {
         Model {
             s: from_impl(inst.core.state),
             t: inst.core.time,
@@ -289,7 +306,60 @@ enum Expect {
     OkOrWarning,
 }
 
-struct World {
+/// What the harness needs to know of a model beyond its variable table: how to pick
+/// sensible input values and bad references, and when the model may warn.
+#[derive(Clone, Copy)]
+struct Profile {
+    /// Value references no variable has (a gap, past the last, far off).
+    unknown_vrs: &'static [u32],
+    /// The interval `value_for` draws an input's ordinary values from.
+    input_range: fn(&Variable) -> (f64, f64),
+    /// Whether fmi2SetupExperiment may answer fmi2Warning for tolerance `tol` (the
+    /// model brings it into its range and says so).
+    tolerance_warns: fn(f64) -> bool,
+}
+
+const GEAR: Profile = Profile {
+    unknown_vrs: &[11, 99, 98, 1000, u32::MAX, 100 + 64],
+    // V up to 100 m/s, Fz up to 40 kN.
+    input_range: |v| {
+        if v.vr == V {
+            (0.0, 100.0)
+        } else {
+            (0.0, 40_000.0)
+        }
+    },
+    // The integrator's range of the parameter 'tolerance'.
+    tolerance_warns: |tol| !(1e-14..=1e-2).contains(&tol),
+};
+
+const OSCILLATOR: Profile = Profile {
+    unknown_vrs: &[4, 99, 98, 1000, u32::MAX, 107],
+    input_range: |_| (-50.0, 50.0),
+    // Exact integration: the tolerance is noted, never adjusted.
+    tolerance_warns: |_| false,
+};
+
+fn lookup<M: FmuModel>(vr: u32) -> Option<&'static Variable> {
+    variables::find(M::variables(), vr)
+}
+
+/// The value references of the table's Real inputs or outputs, in table order.
+fn signals<M: FmuModel>(causality: Causality) -> Vec<u32> {
+    M::variables()
+        .iter()
+        .filter(|v| v.causality == causality && v.var_type == VarType::Real)
+        .map(|v| v.vr)
+        .collect()
+}
+
+/// One sequence against one model: `M` says how to read an instance's data (the
+/// harness inspects the core it points to), `api` is how the model is called.
+struct World<M: FmuModel> {
+    api: Fmi2Functions,
+    profile: Profile,
+    inputs: Vec<u32>,
+    outputs: Vec<u32>,
     rng: Rng,
     seed: u64,
     insts: Vec<Inst>,
@@ -299,10 +369,11 @@ struct World {
     foreign: Box<[u64; 16]>,
     trace: Vec<String>,
     stats: Stats,
+    model: PhantomData<M>,
 }
 
-fn observe(c: fmi2Component) -> (Vec<u8>, [bool; 5]) {
-    let inst = unsafe { &*(c as *const Instance<Gear>) };
+fn observe<M: FmuModel>(c: fmi2Component) -> (Vec<u8>, [bool; 5]) {
+    let inst = inst_ref::<M>(c);
     let cats = [
         Category::Events,
         Category::StatusWarning,
@@ -316,8 +387,8 @@ fn observe(c: fmi2Component) -> (Vec<u8>, [bool; 5]) {
     )
 }
 
-fn inst_ref<'a>(c: fmi2Component) -> &'a Instance<Gear> {
-    unsafe { &*(c as *const Instance<Gear>) }
+fn inst_ref<'a, M: FmuModel>(c: fmi2Component) -> &'a Instance<M> {
+    unsafe { &*(c as *const Instance<M>) }
 }
 
 fn status_text(s: fmi2Status) -> &'static str {
@@ -327,16 +398,18 @@ fn status_text(s: fmi2Status) -> &'static str {
 /// Seeds with this bit set run the guided generator (see `World::pick_function`).
 const GUIDED: u64 = 1 << 62;
 
-const REAL_VRS_EXTRA: [u32; 6] = [11, 99, 98, 1000, u32::MAX, 100 + 64];
-
-impl World {
-    fn new(seed: u64) -> World {
+impl<M: FmuModel> World<M> {
+    fn new(seed: u64, api: Fmi2Functions, profile: Profile) -> World<M> {
         let mut rng = Rng::new(seed);
         let mut foreign = Box::new([0u64; 16]);
         for w in foreign.iter_mut() {
             *w = rng.next_u64();
         }
         World {
+            api,
+            profile,
+            inputs: signals::<M>(Causality::Input),
+            outputs: signals::<M>(Causality::Output),
             rng,
             seed,
             insts: Vec::new(),
@@ -345,6 +418,7 @@ impl World {
             foreign,
             trace: Vec::new(),
             stats: Stats::default(),
+            model: PhantomData,
         }
     }
 
@@ -353,7 +427,7 @@ impl World {
         let mut text = String::new();
         if std::env::var_os("FUZZ_DUMP").is_some() {
             for (k, i) in self.insts.iter().enumerate() {
-                text.push_str(&format!("instance {k}: {:?}\n", inst_ref(i.c).core));
+                text.push_str(&format!("instance {k}: {:?}\n", inst_ref::<M>(i.c).core));
             }
         }
         for line in tail.into_iter().rev() {
@@ -362,8 +436,11 @@ impl World {
             text.push('\n');
         }
         panic!(
-            "fuzz invariant violated (seed {:#x}; replay with FUZZ_SEED={} FUZZ_ITERATIONS=1): {what}\nlast calls:\n{text}",
-            self.seed, self.seed
+            "fuzz invariant violated ({}, seed {:#x}; replay with FUZZ_SEED={} FUZZ_ITERATIONS=1 FUZZ_CALLS={}): {what}\nlast calls:\n{text}",
+            M::info().identifier,
+            self.seed,
+            self.seed,
+            env_or("FUZZ_CALLS", 60usize)
         );
     }
 
@@ -375,9 +452,9 @@ impl World {
         let sink = LogSink::new(false);
         let cb = callbacks(&sink);
         let name = CString::new(format!("fuzz{}", self.insts.len())).unwrap();
-        let g = guid();
+        let g = CString::new(M::guid()).unwrap();
         let c = unsafe {
-            fmi2Instantiate(
+            (self.api.fmi2Instantiate)(
                 name.as_ptr(),
                 fmi2CoSimulation,
                 g.as_ptr(),
@@ -401,7 +478,7 @@ impl World {
 
     fn free_instance(&mut self, i: usize) {
         let inst = self.insts.remove(i);
-        unsafe { fmi2FreeInstance(inst.c) };
+        unsafe { (self.api.fmi2FreeInstance)(inst.c) };
         self.check_log(&inst);
     }
 
@@ -445,11 +522,8 @@ impl World {
         }
         match v.causality {
             Causality::Input => {
-                if v.vr == V {
-                    self.rng.uniform(0.0, 100.0)
-                } else {
-                    self.rng.uniform(0.0, 40_000.0)
-                }
+                let (lo, hi) = (self.profile.input_range)(v);
+                self.rng.uniform(lo, hi)
             }
             _ => {
                 let d = v.start.unwrap_or(0.0);
@@ -470,9 +544,9 @@ impl World {
     }
 
     fn vr_pool(&mut self, want: Option<VarType>) -> u32 {
-        let all = gear::all();
+        let all = M::variables();
         if self.rng.chance(0.12) {
-            return *self.rng.pick(&REAL_VRS_EXTRA);
+            return *self.rng.pick(self.profile.unknown_vrs);
         }
         loop {
             let v = self.rng.pick(all);
@@ -578,7 +652,8 @@ impl World {
             format!("{:?}", self.insts[k].m.s)
         });
         *self.stats.per_state.entry(state_name).or_default() += 1;
-        let before: Vec<(Vec<u8>, [bool; 5])> = self.insts.iter().map(|i| observe(i.c)).collect();
+        let before: Vec<(Vec<u8>, [bool; 5])> =
+            self.insts.iter().map(|i| observe::<M>(i.c)).collect();
         let count_before: Vec<usize> = self.insts.iter().map(|i| i.sink.count()).collect();
         let t0 = Instant::now();
         let outcome = self.call(f, target);
@@ -589,7 +664,7 @@ impl World {
             let cores: Vec<String> = self
                 .insts
                 .iter()
-                .map(|i| format!("{:?}", inst_ref(i.c).core))
+                .map(|i| format!("{:?}", inst_ref::<M>(i.c).core))
                 .collect();
             self.fail(&format!("{f:?} took {elapsed:?}; instances: {cores:#?}"));
         }
@@ -634,7 +709,7 @@ impl World {
             if k >= before.len() {
                 break;
             }
-            let same = observe(inst.c) == before[k];
+            let same = observe::<M>(inst.c) == before[k];
             let is_target = Some(inst.c) == target_c;
             if !same && (!is_target || status == fmi2Error) {
                 self.fail(&format!(
@@ -645,7 +720,7 @@ impl World {
         }
         // States agree with the model; outputs finite; refusals logged by reason.
         for (k, inst) in self.insts.iter().enumerate() {
-            let actual = from_impl(inst_ref(inst.c).core.state);
+            let actual = from_impl(inst_ref::<M>(inst.c).core.state);
             if actual == S::Fatal {
                 // Only a panic or a restored "Fatal" state could get here: neither may.
                 self.fail(&format!("instance {k} entered Fatal (after {f:?})"));
@@ -665,7 +740,7 @@ impl World {
                 if status == fmi2Error
                     && !allowed(f, before_state(&before, k))
                     && args_ok
-                    && inst_ref(c).logger.enabled(Category::StatusError)
+                    && inst_ref::<M>(c).logger.enabled(Category::StatusError)
                 {
                     let grew = k < count_before.len() && inst.sink.count() > count_before[k];
                     let last = inst.sink.last();
@@ -676,8 +751,10 @@ impl World {
                     }
                 }
                 if status != fmi2Error && allowed(F::GetReal, inst.m.s) {
-                    let mut v = [0.0; 9];
-                    let s = unsafe { fmi2GetReal(c, OUTPUTS.as_ptr(), 9, v.as_mut_ptr()) };
+                    let mut v = vec![0.0; self.outputs.len()];
+                    let s = unsafe {
+                        (self.api.fmi2GetReal)(c, self.outputs.as_ptr(), v.len(), v.as_mut_ptr())
+                    };
                     if s != fmi2OK {
                         self.fail(&format!("fmi2GetReal(outputs) -> {}", status_text(s)));
                     }
@@ -685,7 +762,7 @@ impl World {
                         self.fail(&format!(
                             "outputs not finite after {f:?} -> {}: {v:?}\nstate: {:?}",
                             status_text(status),
-                            inst_ref(c).core
+                            inst_ref::<M>(c).core
                         ));
                     }
                 }
@@ -713,7 +790,7 @@ impl World {
         unsafe {
             match f {
                 F::GetTypesPlatform => {
-                    let p = fmi2GetTypesPlatform();
+                    let p = (self.api.fmi2GetTypesPlatform)();
                     let s = std::ffi::CStr::from_ptr(p).to_str().unwrap();
                     self.note("fmi2GetTypesPlatform()".into());
                     if s != "default" {
@@ -722,7 +799,7 @@ impl World {
                     None
                 }
                 F::GetVersion => {
-                    let p = fmi2GetVersion();
+                    let p = (self.api.fmi2GetVersion)();
                     let s = std::ffi::CStr::from_ptr(p).to_str().unwrap();
                     self.note("fmi2GetVersion()".into());
                     if s != "2.0" {
@@ -738,7 +815,7 @@ impl World {
                     self.note(format!("fmi2FreeInstance({target:?})"));
                     match target {
                         Some(k) => self.free_instance(k),
-                        None => fmi2FreeInstance(null_mut()),
+                        None => (self.api.fmi2FreeInstance)(null_mut()),
                     }
                     None
                 }
@@ -780,7 +857,7 @@ impl World {
                         }
                         _ => {}
                     }
-                    let st = fmi2SetDebugLogging(c, on, n_arg, arr);
+                    let st = (self.api.fmi2SetDebugLogging)(c, on, n_arg, arr);
                     self.note(format!(
                         "fmi2SetDebugLogging({target:?}, on={on}, n={n_arg}, {owned:?}) -> {}",
                         status_text(st)
@@ -806,7 +883,7 @@ impl World {
                         1 => start - 1.0,
                         _ => start + self.rng.uniform(0.0, 20.0),
                     };
-                    let st = fmi2SetupExperiment(c, tol_def, tol, start, stop_def, stop);
+                    let st = (self.api.fmi2SetupExperiment)(c, tol_def, tol, start, stop_def, stop);
                     self.note(format!(
                         "fmi2SetupExperiment({target:?}, tol={tol_def}:{tol:e}, start={start:e}, stop={stop_def}:{stop:e}) -> {}",
                         status_text(st)
@@ -815,8 +892,7 @@ impl World {
                     let args_ok = tol_ok
                         && start.is_finite()
                         && (stop_def == 0 || (stop.is_finite() && stop >= start));
-                    // The integrator's range of the parameter 'tolerance'.
-                    let out_of_range = tol_def != 0 && !(1e-14..=1e-2).contains(&tol);
+                    let out_of_range = tol_def != 0 && (self.profile.tolerance_warns)(tol);
                     let e = match gate(args_ok) {
                         Expect::Ok if out_of_range => Expect::OkOrWarning,
                         e => e,
@@ -832,7 +908,7 @@ impl World {
                     Some((st, e, args_ok, tgt))
                 }
                 F::EnterInitializationMode => {
-                    let st = fmi2EnterInitializationMode(c);
+                    let st = (self.api.fmi2EnterInitializationMode)(c);
                     self.note(format!(
                         "fmi2EnterInitializationMode({target:?}) -> {}",
                         status_text(st)
@@ -845,7 +921,7 @@ impl World {
                     Some((st, gate(true), true, tgt))
                 }
                 F::ExitInitializationMode => {
-                    let st = fmi2ExitInitializationMode(c);
+                    let st = (self.api.fmi2ExitInitializationMode)(c);
                     self.note(format!(
                         "fmi2ExitInitializationMode({target:?}) -> {}",
                         status_text(st)
@@ -860,7 +936,7 @@ impl World {
                     Some((st, gate(true), true, tgt))
                 }
                 F::Terminate => {
-                    let st = fmi2Terminate(c);
+                    let st = (self.api.fmi2Terminate)(c);
                     self.note(format!("fmi2Terminate({target:?}) -> {}", status_text(st)));
                     if st == fmi2OK {
                         if let Some(k) = target {
@@ -870,7 +946,7 @@ impl World {
                     Some((st, gate(true), true, tgt))
                 }
                 F::Reset => {
-                    let st = fmi2Reset(c);
+                    let st = (self.api.fmi2Reset)(c);
                     self.note(format!("fmi2Reset({target:?}) -> {}", status_text(st)));
                     if st == fmi2OK {
                         if let Some(k) = target {
@@ -892,7 +968,7 @@ impl World {
                     match want {
                         Some(t) => {
                             for &vr in &vrs[..nvr.min(vrs.len())] {
-                                args_ok &= gear::lookup(vr).is_some_and(|v| v.var_type == t);
+                                args_ok &= lookup::<M>(vr).is_some_and(|v| v.var_type == t);
                             }
                         }
                         None => args_ok &= nvr == 0,
@@ -907,7 +983,7 @@ impl World {
                         args_ok = false;
                     }
                     let st = match f {
-                        F::GetReal => fmi2GetReal(
+                        F::GetReal => (self.api.fmi2GetReal)(
                             c,
                             vr_ptr,
                             nvr,
@@ -917,7 +993,7 @@ impl World {
                                 reals.as_mut_ptr()
                             },
                         ),
-                        F::GetInteger => fmi2GetInteger(
+                        F::GetInteger => (self.api.fmi2GetInteger)(
                             c,
                             vr_ptr,
                             nvr,
@@ -927,7 +1003,7 @@ impl World {
                                 ints.as_mut_ptr()
                             },
                         ),
-                        F::GetBoolean => fmi2GetBoolean(
+                        F::GetBoolean => (self.api.fmi2GetBoolean)(
                             c,
                             vr_ptr,
                             nvr,
@@ -937,7 +1013,7 @@ impl World {
                                 ints.as_mut_ptr()
                             },
                         ),
-                        _ => fmi2GetString(
+                        _ => (self.api.fmi2GetString)(
                             c,
                             vr_ptr,
                             nvr,
@@ -970,7 +1046,7 @@ impl World {
                     let vrs: Vec<u32> = (0..n).map(|_| self.vr_pool(want)).collect();
                     let mut values: Vec<f64> = Vec::with_capacity(n);
                     for &vr in &vrs {
-                        let x = match gear::lookup(vr) {
+                        let x = match lookup::<M>(vr) {
                             Some(v) => self.value_for(v),
                             None => self.hostile_real(),
                         };
@@ -998,7 +1074,7 @@ impl World {
                                 } else {
                                     values[i]
                                 };
-                                match gear::lookup(vr) {
+                                match lookup::<M>(vr) {
                                     Some(v) if v.var_type == t => {
                                         args_ok &= value_ok(v, x);
                                         settable_all &= state.is_some_and(|s| settable(v, s));
@@ -1019,25 +1095,25 @@ impl World {
                     let bools = vec![1i32; n.max(8)];
                     let strs = vec![c"x".as_ptr(); n.max(8)];
                     let st = match f {
-                        F::SetReal => fmi2SetReal(
+                        F::SetReal => (self.api.fmi2SetReal)(
                             c,
                             vr_ptr,
                             nvr,
                             if null_value { null() } else { values.as_ptr() },
                         ),
-                        F::SetInteger => fmi2SetInteger(
+                        F::SetInteger => (self.api.fmi2SetInteger)(
                             c,
                             vr_ptr,
                             nvr,
                             if null_value { null() } else { ints.as_ptr() },
                         ),
-                        F::SetBoolean => fmi2SetBoolean(
+                        F::SetBoolean => (self.api.fmi2SetBoolean)(
                             c,
                             vr_ptr,
                             nvr,
                             if null_value { null() } else { bools.as_ptr() },
                         ),
-                        _ => fmi2SetString(
+                        _ => (self.api.fmi2SetString)(
                             c,
                             vr_ptr,
                             nvr,
@@ -1069,7 +1145,7 @@ impl World {
                         (_, Some(h)) => (&mut self.handles[h].ptr, true),
                         _ => (&mut fresh, true),
                     };
-                    let st = fmi2GetFMUstate(c, slot);
+                    let st = (self.api.fmi2GetFMUstate)(c, slot);
                     self.note(format!(
                         "fmi2GetFMUstate({target:?}, choice={choice}, reuse={reuse:?}) -> {}",
                         status_text(st)
@@ -1090,7 +1166,7 @@ impl World {
                 }
                 F::SetFMUstate => {
                     let (ptr, h) = self.pick_handle();
-                    let st = fmi2SetFMUstate(c, ptr);
+                    let st = (self.api.fmi2SetFMUstate)(c, ptr);
                     self.note(format!(
                         "fmi2SetFMUstate({target:?}, handle={h:?}) -> {}",
                         status_text(st)
@@ -1099,7 +1175,8 @@ impl World {
                     if st == fmi2OK {
                         let k = target.unwrap();
                         let meta = self.handles[h.unwrap()].meta;
-                        self.insts[k].m = meta.unwrap_or_else(|| Model::from_core(inst_ref(c)));
+                        self.insts[k].m =
+                            meta.unwrap_or_else(|| Model::from_core(inst_ref::<M>(c)));
                     }
                     Some((st, gate(args_ok), args_ok, tgt))
                 }
@@ -1116,7 +1193,7 @@ impl World {
                         (_, Some(_)) => (&mut hptr, true),
                         _ => (&mut nul, true),
                     };
-                    let st = fmi2FreeFMUstate(c, slot);
+                    let st = (self.api.fmi2FreeFMUstate)(c, slot);
                     self.note(format!(
                         "fmi2FreeFMUstate({target:?}, choice={choice}, handle={h:?}) -> {}",
                         status_text(st)
@@ -1135,7 +1212,7 @@ impl World {
                     let (ptr, h) = self.pick_handle();
                     let mut size = 0usize;
                     let null_size = self.rng.chance(0.1);
-                    let st = fmi2SerializedFMUstateSize(
+                    let st = (self.api.fmi2SerializedFMUstateSize)(
                         c,
                         ptr,
                         if null_size { null_mut() } else { &mut size },
@@ -1152,7 +1229,7 @@ impl World {
                     let mut needed = 0usize;
                     let size_known = h.is_some()
                         && state.is_some_and(|s| allowed(f, s))
-                        && fmi2SerializedFMUstateSize(c, ptr, &mut needed) == fmi2OK;
+                        && (self.api.fmi2SerializedFMUstateSize)(c, ptr, &mut needed) == fmi2OK;
                     let (cap, null_buf) = match self.rng.below(8) {
                         0 => (needed.saturating_sub(1 + self.rng.below(30)), false),
                         1 => (needed + 17, true),
@@ -1160,7 +1237,7 @@ impl World {
                         _ => (needed, false),
                     };
                     let mut buf = vec![0xA5u8; cap.max(1)];
-                    let st = fmi2SerializeFMUstate(
+                    let st = (self.api.fmi2SerializeFMUstate)(
                         c,
                         ptr,
                         if null_buf {
@@ -1190,15 +1267,23 @@ impl World {
                 }
                 F::DeSerializeFMUstate => self.deserialize(c, target, state),
                 F::GetDirectionalDerivative => {
-                    let vu = [2u32, 6];
-                    let vk = [0u32];
+                    let vu = [self.outputs[0], self.outputs[self.outputs.len() - 1]];
+                    let vk = [self.inputs[0]];
                     let dv = [1.0f64];
                     let mut out = [0.0f64; 2];
                     let nul = self.rng.chance(0.3);
                     let st = if nul {
-                        fmi2GetDirectionalDerivative(c, null(), 5, null(), 3, null(), null_mut())
+                        (self.api.fmi2GetDirectionalDerivative)(
+                            c,
+                            null(),
+                            5,
+                            null(),
+                            3,
+                            null(),
+                            null_mut(),
+                        )
                     } else {
-                        fmi2GetDirectionalDerivative(
+                        (self.api.fmi2GetDirectionalDerivative)(
                             c,
                             vu.as_ptr(),
                             2,
@@ -1222,9 +1307,9 @@ impl World {
                         .map(|_| {
                             if self.rng.chance(0.8) {
                                 if input {
-                                    *self.rng.pick(&[V, FZ])
+                                    *self.rng.pick(&self.inputs)
                                 } else {
-                                    *self.rng.pick(&OUTPUTS)
+                                    *self.rng.pick(&self.outputs)
                                 }
                             } else {
                                 self.vr_pool(None)
@@ -1262,7 +1347,7 @@ impl World {
                         } else {
                             Causality::Output
                         };
-                        args_ok &= gear::lookup(vrs[i])
+                        args_ok &= lookup::<M>(vrs[i])
                             .is_some_and(|v| v.causality == want && v.var_type == VarType::Real)
                             && orders[i] == 1;
                         if input {
@@ -1276,9 +1361,11 @@ impl World {
                         values.as_mut_ptr()
                     };
                     let st = if input {
-                        fmi2SetRealInputDerivatives(c, vr_ptr, nvr, order_ptr, value_ptr)
+                        (self.api.fmi2SetRealInputDerivatives)(c, vr_ptr, nvr, order_ptr, value_ptr)
                     } else {
-                        fmi2GetRealOutputDerivatives(c, vr_ptr, nvr, order_ptr, value_ptr)
+                        (self.api.fmi2GetRealOutputDerivatives)(
+                            c, vr_ptr, nvr, order_ptr, value_ptr,
+                        )
                     };
                     self.note(format!(
                         "{f:?}({target:?}, vr={vrs:?}, nvr={nvr}, order={orders:?}, values={values:?}) -> {}",
@@ -1288,19 +1375,20 @@ impl World {
                         self.fail(&format!("output derivatives not finite: {values:?}"));
                     }
                     // A derivative that overflows at extreme admissible parameters is
-                    // refused (and says so) rather than returned as inf.
-                    // (Judged from the simulation itself: the message may be switched off.)
+                    // refused (and says so) rather than returned as inf; so is any when
+                    // the model has none to give.
+                    // (Judged from the model itself: the message may be switched off.)
                     let overflow = !input
                         && st == fmi2Error
                         && target.is_some_and(|_| {
-                            let Some(sim) = inst_ref(c).core.model.simulation() else {
-                                return false;
+                            let Ok(d) = inst_ref::<M>(c).core.model.output_derivatives() else {
+                                return true;
                             };
-                            let d = sim.output_derivatives().in_order();
+                            let d = d.as_ref();
                             vrs.iter().take(nvr).any(|&vr| {
                                 matches!(
-                                    gear::lookup(vr).map(|v| v.binding),
-                                    Some(variables::Binding::Output(i)) if !d[i].is_finite()
+                                    lookup::<M>(vr).map(|v| v.binding),
+                                    Some(Binding::Output(i)) if !d[i].is_finite()
                                 )
                             })
                         });
@@ -1313,7 +1401,7 @@ impl World {
                 }
                 F::DoStep => self.do_step(c, target, m),
                 F::CancelStep => {
-                    let st = fmi2CancelStep(c);
+                    let st = (self.api.fmi2CancelStep)(c);
                     self.note(format!("fmi2CancelStep({target:?}) -> {}", status_text(st)));
                     Some((st, Expect::Refuse, true, tgt))
                 }
@@ -1330,25 +1418,27 @@ impl World {
                     let mut b_v: fmi2Boolean = -7;
                     let mut s_v: fmi2String = null();
                     let st = match f {
-                        F::GetStatus => {
-                            fmi2GetStatus(c, kind, if null_value { null_mut() } else { &mut st_v })
-                        }
-                        F::GetRealStatus => fmi2GetRealStatus(
+                        F::GetStatus => (self.api.fmi2GetStatus)(
+                            c,
+                            kind,
+                            if null_value { null_mut() } else { &mut st_v },
+                        ),
+                        F::GetRealStatus => (self.api.fmi2GetRealStatus)(
                             c,
                             kind,
                             if null_value { null_mut() } else { &mut r_v },
                         ),
-                        F::GetIntegerStatus => fmi2GetIntegerStatus(
+                        F::GetIntegerStatus => (self.api.fmi2GetIntegerStatus)(
                             c,
                             kind,
                             if null_value { null_mut() } else { &mut i_v },
                         ),
-                        F::GetBooleanStatus => fmi2GetBooleanStatus(
+                        F::GetBooleanStatus => (self.api.fmi2GetBooleanStatus)(
                             c,
                             kind,
                             if null_value { null_mut() } else { &mut b_v },
                         ),
-                        _ => fmi2GetStringStatus(
+                        _ => (self.api.fmi2GetStringStatus)(
                             c,
                             kind,
                             if null_value { null_mut() } else { &mut s_v },
@@ -1419,9 +1509,9 @@ impl World {
     fn instantiate_hostile(&mut self) {
         let sink = LogSink::new(false);
         let mut cb = callbacks(&sink);
-        let good_guid = guid();
+        let good_guid = CString::new(M::guid()).unwrap();
         let wrong_guid = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
-        let long_guid = CString::new(format!("{}x", nose_gear_shimmy::fmi::guid())).unwrap();
+        let long_guid = CString::new(format!("{}x", M::guid())).unwrap();
         let names = ["n", "", "fuzz %s %d %n 100%", "µ-instance ✈", "a b\tc"];
         let name = CString::new(*self.rng.pick(&names)).unwrap();
         let resources = [
@@ -1494,8 +1584,9 @@ impl World {
             _ => &*cb,
         };
         let logging_on = self.rng.below(3) as fmi2Boolean;
-        let c =
-            unsafe { fmi2Instantiate(name_p, fmu_type, guid_p, res_p, functions, 1, logging_on) };
+        let c = unsafe {
+            (self.api.fmi2Instantiate)(name_p, fmu_type, guid_p, res_p, functions, 1, logging_on)
+        };
         self.note(format!(
             "fmi2Instantiate(valid={valid}, type={fmu_type}, res={res:?}) -> {}",
             if c.is_null() { "NULL" } else { "instance" }
@@ -1530,7 +1621,7 @@ impl World {
             let n = self.rng.below(300);
             let mut b: Vec<u8> = (0..n).map(|_| self.rng.next_u64() as u8).collect();
             if n >= 4 && self.rng.chance(0.5) {
-                b[..4].copy_from_slice(&Gear::info().state_magic);
+                b[..4].copy_from_slice(&M::info().state_magic);
             }
             return (b, None, true);
         }
@@ -1626,7 +1717,8 @@ impl World {
             1 => (bytes.as_ptr(), 0, false),
             _ => (bytes.as_ptr(), bytes.len(), true),
         };
-        let st = unsafe { fmi2DeSerializeFMUstate(c, buf as *const fmi2Byte, size, slot) };
+        let st =
+            unsafe { (self.api.fmi2DeSerializeFMUstate)(c, buf as *const fmi2Byte, size, slot) };
         self.note(format!(
             "fmi2DeSerializeFMUstate({target:?}, len={size}, intact={intact}, invalid={invalid}, slot={choice}/{reuse:?}) -> {}",
             status_text(st)
@@ -1691,11 +1783,12 @@ impl World {
         };
         let end = current + h;
         let match_ok = current.is_finite() && (current - t).abs() <= tol;
-        let legal_core = h.is_finite() && h > 0.0 && match_ok && end > t;
+        // A step that ends past the largest double has no end point to report.
+        let legal_core = h.is_finite() && h > 0.0 && match_ok && end.is_finite() && end > t;
         let stop_ok = stop.is_none_or(|s| end <= s + 1e-9 * s.abs().max(1.0));
         let edge = stop.is_some_and(|s| (end - s).abs() <= 4e-9 * s.abs().max(1.0));
         let legal = legal_core && stop_ok;
-        let st = unsafe { fmi2DoStep(c, current, h, self.rng.below(2) as fmi2Boolean) };
+        let st = unsafe { (self.api.fmi2DoStep)(c, current, h, self.rng.below(2) as fmi2Boolean) };
         self.note(format!(
             "fmi2DoStep({target:?}, t={current:e} (model {t:e}, exact={exact}), h={h:e}, stop={stop:?}) -> {}",
             status_text(st)
@@ -1734,7 +1827,7 @@ impl World {
             let c = self.insts[k].c;
             for h in std::mem::take(&mut self.handles) {
                 let mut p = h.ptr;
-                let st = unsafe { fmi2FreeFMUstate(c, &mut p) };
+                let st = unsafe { (self.api.fmi2FreeFMUstate)(c, &mut p) };
                 if st != fmi2OK || !p.is_null() {
                     self.fail("teardown: fmi2FreeFMUstate failed");
                 }
@@ -1751,8 +1844,14 @@ fn before_state(before: &[(Vec<u8>, [bool; 5])], k: usize) -> S {
     from_impl(FmuState::from_code(code).expect("valid state code"))
 }
 
-fn run_sequence(seed: u64, calls: usize, total: &mut Stats) {
-    let mut w = World::new(seed);
+fn run_sequence<M: FmuModel>(
+    seed: u64,
+    calls: usize,
+    total: &mut Stats,
+    api: Fmi2Functions,
+    profile: Profile,
+) {
+    let mut w = World::<M>::new(seed, api, profile);
     let n0 = 1 + w.rng.below(2);
     for _ in 0..n0 {
         let logging = w.rng.chance(0.3);
@@ -1793,15 +1892,17 @@ fn corpus_seeds() -> Vec<u64> {
         .collect()
 }
 
-#[test]
-fn fuzz_call_sequences_over_all_34_functions() {
+/// Runs the corpus and `FUZZ_ITERATIONS` generated sequences against model `M` called
+/// through `api`; prints the counts.
+fn fuzz<M: FmuModel>(api: Fmi2Functions, profile: Profile) {
+    let name = M::info().identifier;
     let iterations: u64 = env_or("FUZZ_ITERATIONS", 1000);
     let calls: usize = env_or("FUZZ_CALLS", 60);
     let base: u64 = env_or("FUZZ_SEED", 0x5eed_0005);
     let mut total = Stats::default();
     let start = Instant::now();
     for seed in corpus_seeds() {
-        run_sequence(seed, calls, &mut total);
+        run_sequence::<M>(seed, calls, &mut total, api, profile);
     }
     for i in 0..iterations {
         // Every other generated sequence is guided; FUZZ_SEED replays either kind.
@@ -1812,10 +1913,10 @@ fn fuzz_call_sequences_over_all_34_functions() {
         } else {
             base.wrapping_add(i)
         };
-        run_sequence(seed, calls, &mut total);
+        run_sequence::<M>(seed, calls, &mut total, api, profile);
         if (i + 1) % 1000 == 0 {
             eprintln!(
-                "fuzz: {} sequences, {} calls, {:.0} s",
+                "fuzz {name}: {} sequences, {} calls, {:.0} s",
                 total.sequences,
                 total.calls,
                 start.elapsed().as_secs_f64()
@@ -1823,7 +1924,7 @@ fn fuzz_call_sequences_over_all_34_functions() {
         }
     }
     eprintln!(
-        "fuzz: {} sequences, {} calls in {:.1} s; crafted states accepted: {}; slowest call {:?} ({})",
+        "fuzz {name}: {} sequences, {} calls in {:.1} s; crafted states accepted: {}; slowest call {:?} ({})",
         total.sequences,
         total.calls,
         start.elapsed().as_secs_f64(),
@@ -1831,9 +1932,9 @@ fn fuzz_call_sequences_over_all_34_functions() {
         total.slowest_call,
         total.slowest_call_what
     );
-    eprintln!("fuzz: per status {:?}", total.per_status);
-    eprintln!("fuzz: calls per state {:?}", total.per_state);
-    eprintln!("fuzz: per function {:?}", total.per_function);
+    eprintln!("fuzz {name}: per status {:?}", total.per_status);
+    eprintln!("fuzz {name}: calls per state {:?}", total.per_state);
+    eprintln!("fuzz {name}: per function {:?}", total.per_function);
     if iterations >= 200 {
         for f in ALL_F {
             assert!(
@@ -1843,8 +1944,22 @@ fn fuzz_call_sequences_over_all_34_functions() {
                     .copied()
                     .unwrap_or(0)
                     > 0,
-                "{f:?} was never called"
+                "{name}: {f:?} was never called"
             );
         }
     }
+}
+
+/// The gear, through its exported C functions (`nose_gear_shimmy::fmi::api`).
+#[test]
+fn fuzz_call_sequences_over_all_34_functions() {
+    fuzz::<Gear>(nose_gear_shimmy::fmi::api::exported_functions(), GEAR);
+}
+
+/// The second, test-only model (`tests/support/oscillator.rs`), through the same
+/// generic functions the gear's exports forward to: the same harness, checks and
+/// sequence count.
+#[test]
+fn fuzz_call_sequences_of_the_second_model() {
+    fuzz::<Oscillator>(Fmi2Functions::of::<Oscillator>(), OSCILLATOR);
 }
