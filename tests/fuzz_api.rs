@@ -246,10 +246,10 @@ impl Model {
     }
     fn from_core<M>(inst: &Instance<M>) -> Model {
         Model {
-            s: from_impl(inst.core.state),
-            t: inst.core.time,
-            start: inst.core.start_time,
-            stop: inst.core.stop_time,
+            s: from_impl(inst.core().state()),
+            t: inst.core().time(),
+            start: inst.core().start_time(),
+            stop: inst.core().stop_time(),
         }
     }
 }
@@ -382,8 +382,8 @@ fn observe<M: FmuModel>(c: fmi2Component) -> (Vec<u8>, [bool; 5]) {
         Category::StatusFatal,
     ];
     (
-        fmu_state::encode(&inst.core),
-        cats.map(|c| inst.logger.enabled(c)),
+        fmu_state::encode(inst.core()),
+        cats.map(|c| inst.logger().enabled(c)),
     )
 }
 
@@ -427,7 +427,7 @@ impl<M: FmuModel> World<M> {
         let mut text = String::new();
         if std::env::var_os("FUZZ_DUMP").is_some() {
             for (k, i) in self.insts.iter().enumerate() {
-                text.push_str(&format!("instance {k}: {:?}\n", inst_ref::<M>(i.c).core));
+                text.push_str(&format!("instance {k}: {:?}\n", inst_ref::<M>(i.c).core()));
             }
         }
         for line in tail.into_iter().rev() {
@@ -664,7 +664,7 @@ impl<M: FmuModel> World<M> {
             let cores: Vec<String> = self
                 .insts
                 .iter()
-                .map(|i| format!("{:?}", inst_ref::<M>(i.c).core))
+                .map(|i| format!("{:?}", inst_ref::<M>(i.c).core()))
                 .collect();
             self.fail(&format!("{f:?} took {elapsed:?}; instances: {cores:#?}"));
         }
@@ -720,7 +720,7 @@ impl<M: FmuModel> World<M> {
         }
         // States agree with the model; outputs finite; refusals logged by reason.
         for (k, inst) in self.insts.iter().enumerate() {
-            let actual = from_impl(inst_ref::<M>(inst.c).core.state);
+            let actual = from_impl(inst_ref::<M>(inst.c).core().state());
             if actual == S::Fatal {
                 // Only a panic or a restored "Fatal" state could get here: neither may.
                 self.fail(&format!("instance {k} entered Fatal (after {f:?})"));
@@ -740,7 +740,7 @@ impl<M: FmuModel> World<M> {
                 if status == fmi2Error
                     && !allowed(f, before_state(&before, k))
                     && args_ok
-                    && inst_ref::<M>(c).logger.enabled(Category::StatusError)
+                    && inst_ref::<M>(c).logger().enabled(Category::StatusError)
                 {
                     let grew = k < count_before.len() && inst.sink.count() > count_before[k];
                     let last = inst.sink.last();
@@ -762,7 +762,7 @@ impl<M: FmuModel> World<M> {
                         self.fail(&format!(
                             "outputs not finite after {f:?} -> {}: {v:?}\nstate: {:?}",
                             status_text(status),
-                            inst_ref::<M>(c).core
+                            inst_ref::<M>(c).core()
                         ));
                     }
                 }
@@ -1381,7 +1381,7 @@ impl<M: FmuModel> World<M> {
                     let overflow = !input
                         && st == fmi2Error
                         && target.is_some_and(|_| {
-                            let Ok(d) = inst_ref::<M>(c).core.model.output_derivatives() else {
+                            let Ok(d) = inst_ref::<M>(c).core().model().output_derivatives() else {
                                 return true;
                             };
                             let d = d.as_ref();

@@ -363,8 +363,8 @@ fn a_hopeless_dostep_ends_in_discard_at_its_work_budget() {
                     let inst = unsafe {
                         &*(u.c as *const nose_gear_shimmy::fmi::instance::Instance<gear::Gear>)
                     };
-                    inst.core
-                        .model
+                    inst.core()
+                        .model()
                         .simulation()
                         .unwrap()
                         .stats()

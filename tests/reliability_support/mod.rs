@@ -272,7 +272,10 @@ impl Unit {
     /// Samples held by the tyre memory (the von Schlippe delay history).
     pub fn memory_len(&self) -> usize {
         let inst = unsafe { &*(self.c as *const Instance<Gear>) };
-        inst.core.model.simulation().map_or(0, |s| s.memory_len())
+        inst.core()
+            .model()
+            .simulation()
+            .map_or(0, |s| s.memory_len())
     }
 }
 

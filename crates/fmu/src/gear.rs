@@ -383,11 +383,11 @@ pub enum Phase {
 /// The gear behind one FMU instance.
 #[derive(Debug, Clone)]
 pub struct Gear {
-    pub phase: Phase,
-    pub inputs: InputValues,
+    pub(crate) phase: Phase,
+    pub(crate) inputs: InputValues,
     /// Whether the importer set the parameter `tolerance` itself: it then wins over the
     /// tolerance of fmi2SetupExperiment, whichever of the two came first.
-    pub tolerance_explicit: bool,
+    pub(crate) tolerance_explicit: bool,
 }
 
 impl Default for Gear {

@@ -20,13 +20,35 @@ use std::path::PathBuf;
 /// Everything an FMU state snapshot holds: all the instance's data except the logger.
 #[derive(Debug, Clone)]
 pub struct Core<M> {
-    pub state: FmuState,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
+    pub(crate) state: FmuState,
+    pub(crate) start_time: f64,
+    pub(crate) stop_time: Option<f64>,
     /// Current communication point.
-    pub time: f64,
-    pub last_successful_time: f64,
-    pub model: M,
+    pub(crate) time: f64,
+    pub(crate) last_successful_time: f64,
+    pub(crate) model: M,
+}
+
+impl<M> Core<M> {
+    pub fn state(&self) -> FmuState {
+        self.state
+    }
+    pub fn start_time(&self) -> f64 {
+        self.start_time
+    }
+    pub fn stop_time(&self) -> Option<f64> {
+        self.stop_time
+    }
+    /// The current communication point.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    pub fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
+    }
+    pub fn model(&self) -> &M {
+        &self.model
+    }
 }
 
 impl<M: FmuModel> Default for Core<M> {
@@ -54,11 +76,11 @@ fn instance_magic<M: FmuModel>() -> u64 {
 #[repr(C)]
 pub struct Instance<M> {
     magic: u64,
-    pub name: String,
-    pub logger: Logger,
+    name: String,
+    pub(crate) logger: Logger,
     /// The decoded `fmuResourceLocation` (kept for logs).
-    pub resource_dir: Option<PathBuf>,
-    pub core: Core<M>,
+    pub(crate) resource_dir: Option<PathBuf>,
+    pub(crate) core: Core<M>,
 }
 
 fn state_name(s: FmuState) -> String {
@@ -89,6 +111,21 @@ fn with_notes<R>(logger: &Logger, function: &str, f: impl FnOnce(&Notes) -> R) -
 /// Values read before the second pass of a get are kept on the stack (no allocation on
 /// this hot path) when there are few, as there usually are.
 const KEPT: usize = 8;
+
+impl<M> Instance<M> {
+    /// Everything an FMU state of this instance holds (read-only: the FMI calls change it).
+    pub fn core(&self) -> &Core<M> {
+        &self.core
+    }
+
+    pub fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
 
 impl<M: FmuModel> Instance<M> {
     pub fn new(name: &str, logger: Logger, resource_dir: Option<PathBuf>) -> Self {
