@@ -245,6 +245,45 @@ mod tests {
         }
     }
 
+    /// The capabilities the analysis relies on hold for every row that declares them:
+    /// a tyre without memory keeps none, and loads declared to depend on y1 alone do not
+    /// move when psi, its rate or the distance do (Liouville's determinant rests on it).
+    #[test]
+    fn declared_capabilities_hold() {
+        let p = Parameters::default();
+        for kind in TyreKind::all() {
+            let tyre = kind.construct(&p);
+            let caps = kind.capabilities();
+            if caps.memory == Memory::None {
+                assert!(!tyre.records_steps(), "{kind}");
+                assert_eq!(tyre.memory_len(), 0, "{kind}");
+                assert!(
+                    tyre.moment_expansion(&p, 0.0, 9000.0).delayed.is_none(),
+                    "{kind}"
+                );
+            }
+            if caps.loads_depend_on != LoadDependence::FrontDeflectionOnly {
+                continue;
+            }
+            for y1 in [-0.2, -0.01, 0.0, 0.003, 0.05, 0.4] {
+                let at = |psi: f64, psi_dot: f64, s: f64| {
+                    let x = super::super::ContactState {
+                        psi,
+                        psi_dot,
+                        y1,
+                        s,
+                        fz: 9000.0,
+                    };
+                    tyre.loads(&p, &x, tyre.regime_of(&p, &x))
+                };
+                let reference = at(0.0, 0.0, 0.0);
+                for (psi, psi_dot, s) in [(0.3, 0.0, 0.0), (0.0, -40.0, 0.0), (-0.2, 7.0, 123.0)] {
+                    assert_eq!(at(psi, psi_dot, s), reference, "{kind}: y1 = {y1}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn names_and_aliases_are_unique() {
         let mut names: Vec<&str> = TYRE_MODELS
