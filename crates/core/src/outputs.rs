@@ -1,7 +1,7 @@
 //! The quantities the gear reports, declared once: the [`Outputs`] struct, the
 //! [`OutputId`] of each, their order, names, units, value references and the
 //! dependencies the FMU's model structure states are all generated from the one list
-//! in [`declare_outputs!`] below.
+//! in `declare_outputs!` below.
 
 /// Which inputs and parameters an output depends on during initialisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
