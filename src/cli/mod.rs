@@ -7,6 +7,7 @@ mod hopf;
 mod onset_curve;
 mod report;
 mod simulate;
+mod study;
 
 use clap::{Args, Parser, Subcommand};
 use nose_gear_shimmy::params::{Parameters, TyreKind};
@@ -41,6 +42,8 @@ enum Command {
     Bifurcation(bifurcation::BifurcationArgs),
     /// Onset speed as a continuous curve against one parameter.
     OnsetCurve(onset_curve::OnsetCurveArgs),
+    /// Onset speeds of many cases (a CSV of cases or a sampling design), in parallel.
+    Study(study::StudyArgs),
     /// Reproduce every figure and claim of the paper.
     Report(report::ReportArgs),
     /// Build fmu/NoseGearShimmy.fmu.
@@ -119,6 +122,7 @@ pub fn run() -> CliResult {
         Command::Hopf(args) => hopf::run(&args),
         Command::Bifurcation(args) => bifurcation::run(&args),
         Command::OnsetCurve(args) => onset_curve::run(&args),
+        Command::Study(args) => study::run(&args),
         Command::Report(args) => report::run(&args),
         Command::Fmu(args) => fmu::run(&args),
     }

@@ -10,6 +10,7 @@
 //! - [`branch`]: the branch driver ([`branch::bifurcation_diagram`]).
 //! - [`sweep`]: quasi-static up- and down-sweeps of long simulations (the paper's way).
 //! - [`onset_curve`]: continuation of the Hopf condition in (parameter, V, ω).
+//! - [`study`]: parameter studies of the onset over sampled or listed cases, in parallel.
 //! - [`plot`], [`report`]: figures (SVG/PNG) and the paper reproduced.
 //! - [`time_plot`]: the figure of one simulated run (`shimmy simulate --plot`).
 
@@ -21,6 +22,7 @@ pub mod output;
 pub mod plot;
 pub mod report;
 pub mod shooting;
+pub mod study;
 pub mod sweep;
 pub mod time_plot;
 
