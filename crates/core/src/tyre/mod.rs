@@ -201,7 +201,7 @@ pub static TYRE_MODELS: [TyreEntry; 3] = [
         },
         side_force_parameters: &["vonSchlippeKinematics", "cvs"],
         aligning_moment_parameters: &["vonSchlippeKinematics", "cvs"],
-        construct: |_| Box::new(VonSchlippe::default()),
+        construct: |p| Box::new(VonSchlippe::new(p)),
     },
     TyreEntry {
         code: 3,

@@ -44,7 +44,11 @@ struct Segment {
 impl Segment {
     fn new(s: DenseCoefficients, y: DenseCoefficients) -> Self {
         let curvature: f64 = s[2..].iter().map(|c| c.abs()).sum();
-        let straight = curvature <= 1e-14 * s[1].abs();
+        // At constant speed the higher coefficients are the rounding of the stages'
+        // differences, a few ulps of the distance itself (which grows with the run),
+        // not of the step's travel: below that, s(θ) cannot be told from a line.
+        let rounding = 16.0 * f64::EPSILON * (s[0].abs() + s[1].abs());
+        let straight = curvature <= 1e-14 * s[1].abs() + rounding;
         Segment { s, y, straight }
     }
 
@@ -320,9 +324,14 @@ impl DelayHistory {
     }
 }
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct VonSchlippe {
     history: DelayHistory,
+    /// What the loads need of the parameters at every evaluation, worked out when they
+    /// are set: the string's load gains, the delay 2a, and ±(e + a) of the rear point.
+    gains: (f64, f64),
+    delay: f64,
+    rear_psi_weight: f64,
 }
 
 /// Load gains of the string: F_y = gain_f·(y₁ + y₂), M_z = gain_m·(y₁ − y₂).
@@ -333,6 +342,17 @@ fn gains(p: &Parameters) -> (f64, f64) {
 }
 
 impl VonSchlippe {
+    pub fn new(p: &Parameters) -> Self {
+        let mut tyre = VonSchlippe {
+            history: DelayHistory::default(),
+            gains: (0.0, 0.0),
+            delay: 0.0,
+            rear_psi_weight: 0.0,
+        };
+        tyre.configure(p);
+        tyre
+    }
+
     /// Y₁, the front contact point in the gear frame.
     fn front_position(p: &Parameters, psi: f64, y1: f64) -> f64 {
         y1 + p.kinematics.sign() * psi * (p.e - p.a)
@@ -367,8 +387,23 @@ impl TyreModel for VonSchlippe {
         TyreKind::VON_SCHLIPPE
     }
 
-    fn loads(&self, p: &Parameters, x: &ContactState, _regime: Regime) -> TyreLoads {
-        Self::string_loads(p, x.y1, self.rear_at(p, x))
+    fn configure(&mut self, p: &Parameters) {
+        self.gains = gains(p);
+        self.delay = 2.0 * p.a;
+        self.rear_psi_weight = p.kinematics.sign() * (p.e + p.a);
+    }
+
+    fn loads(&self, _p: &Parameters, x: &ContactState, _regime: Regime) -> TyreLoads {
+        // As string_loads(p, y1, rear_at(p, x)), from the values configure() keeps: the
+        // same operations on the same numbers (the sign is ±1, so where it multiplies
+        // does not round), hence the same bits.
+        let delayed = self.history.value_at(x.s - self.delay);
+        let y2 = delayed - x.psi * self.rear_psi_weight;
+        let (gain_f, gain_m) = self.gains;
+        TyreLoads {
+            fy: gain_f * (x.y1 + y2),
+            mz: gain_m * (x.y1 - y2),
+        }
     }
 
     fn reset(&mut self, p: &Parameters, x: &ContactState) {
@@ -544,7 +579,7 @@ mod tests {
             let y2 =
                 VonSchlippe::rear_deflection(&p, psi, VonSchlippe::front_position(&p, psi, y1));
             assert!((y2 - y2_expected).abs() < 1e-15, "{kin:?}: {y2}");
-            let m = VonSchlippe::default().steady_moment(&p, psi, 9000.0);
+            let m = VonSchlippe::new(&p).steady_moment(&p, psi, 9000.0);
             assert_eq!(m.signum(), moment_sign, "{kin:?}: {m}");
         }
     }
