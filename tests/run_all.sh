@@ -57,5 +57,13 @@ cargo bench --workspace --no-run --quiet
 step "memory checking (valgrind memcheck)"
 bash tests/memcheck.sh
 
+step "the Python package (crates/python) into .venv: maturin build, pip install"
+# One abi3 wheel (CPython >= 3.9) from the pinned maturin, built in the workspace's target
+# directory: the crates built above are reused, only PyO3 and crates/python compile again.
+rm -rf target/python-wheel
+.venv/bin/maturin build --release --quiet -m crates/python/Cargo.toml --out target/python-wheel
+.venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
+    target/python-wheel/nose_gear_shimmy-*.whl
+
 step "FMPy and C-master tests"
 SHIMMY_BIN="$PWD/target/release/shimmy" .venv/bin/python -m pytest -q tests/python
