@@ -8,7 +8,9 @@
 //! 0       4     magic: the model's (NoseGearShimmy: "NGS1")
 //! 4       4     format version (u32) = 4 (3 stored the parameters twice, before the
 //!               FMI layer was generic over the model; 2 had no tolerance flag; 1 held
-//!               5-coefficient delay segments and no integration method)
+//!               5-coefficient delay segments and no integration method); an FMI 3.0
+//!               instance's state has the same format with [`FMI3_TAG`] added
+//!               (0x03000004), so that neither standard's instance restores the other's
 //! 8       8     payload length in bytes (u64)
 //! 16      8     FNV-1a 64 checksum of the payload (u64)
 //! 24      n     payload
@@ -28,11 +30,23 @@
 
 use super::instance::Core;
 use super::model::FmuModel;
-use super::state_machine::FmuState;
+use super::state_machine::{Api, FmuState};
 use super::variables::fnv1a64;
 use shimmy_core::codec::{Reader, Writer};
 
 pub const VERSION: u32 = 4;
+
+/// Added to [`VERSION`] in the states of FMI 3.0 instances: FMI 3.0 and FMI 2.0 instances
+/// of this FMU refuse each other's states by name.
+pub const FMI3_TAG: u32 = 0x0300_0000;
+
+/// The version field of the states of `api`'s instances.
+pub fn version_of(api: Api) -> u32 {
+    match api {
+        Api::Fmi2 => VERSION,
+        Api::Fmi3 => VERSION | FMI3_TAG,
+    }
+}
 
 /// Why bytes are not an FMU state this build can restore.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,6 +59,11 @@ pub enum StateError {
     },
     Version {
         found: u32,
+    },
+    /// A state of this format saved by an instance of the other standard.
+    OtherApi {
+        found: Api,
+        expected: Api,
     },
     Length {
         payload: usize,
@@ -72,6 +91,13 @@ impl std::fmt::Display for StateError {
                 f,
                 "format version {found} is not supported (this build reads {VERSION}; a state \
                  serialized by another version of this FMU cannot be restored)"
+            ),
+            StateError::OtherApi { found, expected } => write!(
+                f,
+                "this is a state of an {} instance of this FMU; an {} instance cannot restore \
+                 it (save and restore states through the same standard's functions)",
+                found.as_str(),
+                expected.as_str()
             ),
             StateError::Length { payload, header } => write!(
                 f,
@@ -106,7 +132,18 @@ fn states_with_simulation(s: FmuState) -> bool {
     )
 }
 
+/// The serialized state of an FMI 2.0 instance.
 pub fn encode<M: FmuModel>(core: &Core<M>) -> Vec<u8> {
+    encode_for(Api::Fmi2, core)
+}
+
+/// Reads the serialized state of an FMI 2.0 instance.
+pub fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Core<M>, StateError> {
+    decode_for(Api::Fmi2, bytes)
+}
+
+/// The serialized state of an instance of `api`.
+pub fn encode_for<M: FmuModel>(api: Api, core: &Core<M>) -> Vec<u8> {
     let mut w = Writer::new();
     w.u8(core.state as u8);
     w.f64(core.start_time);
@@ -118,14 +155,15 @@ pub fn encode<M: FmuModel>(core: &Core<M>) -> Vec<u8> {
     let payload = w.bytes;
     let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
     out.extend_from_slice(&M::info().state_magic);
-    out.extend_from_slice(&VERSION.to_le_bytes());
+    out.extend_from_slice(&version_of(api).to_le_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     out.extend_from_slice(&fnv1a64(FNV_SEED, &payload).to_le_bytes());
     out.extend_from_slice(&payload);
     out
 }
 
-pub fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Core<M>, StateError> {
+/// Reads the serialized state of an instance of `api`.
+pub fn decode_for<M: FmuModel>(api: Api, bytes: &[u8]) -> Result<Core<M>, StateError> {
     let info = M::info();
     if bytes.len() < HEADER_LEN {
         return Err(StateError::Truncated { len: bytes.len() });
@@ -137,8 +175,20 @@ pub fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Core<M>, StateError> {
     }
     let mut h = Reader::new(&bytes[4..HEADER_LEN]);
     let version = h.u32("version")?;
-    if version != VERSION {
-        return Err(StateError::Version { found: version });
+    if version != version_of(api) {
+        let other = match api {
+            Api::Fmi2 => Api::Fmi3,
+            Api::Fmi3 => Api::Fmi2,
+        };
+        if version == version_of(other) {
+            return Err(StateError::OtherApi {
+                found: other,
+                expected: api,
+            });
+        }
+        return Err(StateError::Version {
+            found: version & !FMI3_TAG,
+        });
     }
     let len = h.u64("length")?;
     let checksum = h.u64("checksum")?;
@@ -218,6 +268,28 @@ mod tests {
         let e = decode::<Gear>(&bytes).unwrap_err();
         assert!(
             e.to_string().contains("not a NoseGearShimmy FMU state"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn each_standard_refuses_the_other_standards_state_by_name() {
+        let core = Core::<Gear>::default();
+        let two = encode(&core);
+        let three = encode_for(Api::Fmi3, &core);
+        assert_eq!(&three[4..8], &0x0300_0004u32.to_le_bytes());
+        assert!(decode_for::<Gear>(Api::Fmi3, &three).is_ok());
+        let e = decode_for::<Gear>(Api::Fmi3, &two).unwrap_err();
+        assert!(
+            e.to_string().contains(
+                "a state of an FMI 2.0 instance of this FMU; an FMI 3.0 instance cannot restore it"
+            ),
+            "{e}"
+        );
+        let e = decode::<Gear>(&three).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("a state of an FMI 3.0 instance of this FMU; an FMI 2.0 instance cannot"),
             "{e}"
         );
     }

@@ -554,6 +554,14 @@ impl FmuModel for Gear {
         Ok(())
     }
 
+    fn input_derivative(&self, index: usize) -> Option<f64> {
+        Some(if index == LOAD {
+            self.inputs.load_rate
+        } else {
+            self.inputs.speed_rate
+        })
+    }
+
     fn output_derivatives(&self) -> Result<Self::Outputs, String> {
         match &self.phase {
             Phase::Running(sim) => Ok(sim.output_derivatives().in_order()),

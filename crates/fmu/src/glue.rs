@@ -9,22 +9,32 @@
 //!
 //! The functions are `unsafe extern "C"`: the caller promises the pointers it passes are
 //! valid for the given lengths, as the FMI standard requires of importers.
+//!
+//! The FMI 3.0 functions ([`crate::fmi3::glue`]) are thin wrappers over the same helpers
+//! (`guarded_in`, the array checks, the FMU-state functions), passed their [`Api`].
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
 use super::instance::{Core, Instance, StatusValue};
 use super::logging::{self, Logger};
 use super::model::FmuModel;
-use super::state_machine::{Call, FmuState};
+use super::state_machine::{Api, Call, FmuState};
 use super::types::*;
 use std::ffi::CStr;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
-/// The first eight bytes of a live FMU state of model `M`: its state magic and "STAT".
-fn state_magic<M: FmuModel>() -> u64 {
-    let [a, b, c, d] = M::info().state_magic;
-    u64::from_le_bytes([a, b, c, d, b'S', b'T', b'A', b'T'])
+/// The first eight bytes of a live FMU state of model `M`: its state magic and "STAT"
+/// (FMI 2.0) or "STA3" (FMI 3.0).
+fn state_magic<M: FmuModel>(api: Api) -> u64 {
+    crate::instance::magic::<M>(api, *b"STA")
+}
+
+fn other(api: Api) -> Api {
+    match api {
+        Api::Fmi2 => Api::Fmi3,
+        Api::Fmi3 => Api::Fmi2,
+    }
 }
 
 /// What an `fmi2FMUstate` points to. `repr(C)` keeps `magic` at offset 0, so checking a
@@ -36,12 +46,12 @@ struct StateBox<M> {
     core: Core<M>,
 }
 
-unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+unsafe fn instance<'a, M: FmuModel>(api: Api, c: fmi2Component) -> Option<&'a mut Instance<M>> {
     if c.is_null() {
         return None;
     }
     let inst = &mut *(c as *mut Instance<M>);
-    inst.is_valid().then_some(inst)
+    inst.is_valid_for(api).then_some(inst)
 }
 
 fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
@@ -54,13 +64,24 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Runs `f` on the instance behind `c`, guarded against panics.
+/// Runs `f` on the FMI 2.0 instance behind `c`, guarded against panics.
 pub(crate) unsafe fn guarded<M: FmuModel>(
     c: fmi2Component,
     function: &str,
     f: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
-    let Some(inst) = instance::<M>(c) else {
+    guarded_in(Api::Fmi2, c, function, f)
+}
+
+/// Runs `f` on the instance of `api` behind `c`, guarded against panics (anything else
+/// behind `c`, an instance of the other standard included, is refused with fmi2Error).
+pub(crate) unsafe fn guarded_in<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    function: &str,
+    f: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
+    let Some(inst) = instance::<M>(api, c) else {
         return fmi2Error;
     };
     let ptr: *mut Instance<M> = inst;
@@ -78,7 +99,7 @@ pub(crate) unsafe fn guarded<M: FmuModel>(
     }
 }
 
-unsafe fn in_slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn in_slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -88,7 +109,7 @@ unsafe fn in_slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
 }
 
-unsafe fn out_slice<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn out_slice<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -98,14 +119,19 @@ unsafe fn out_slice<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-fn null_array<M: FmuModel>(inst: &Instance<M>, function: &str, what: &str, n: usize) -> fmi2Status {
+pub(crate) fn null_array<M: FmuModel>(
+    inst: &Instance<M>,
+    function: &str,
+    what: &str,
+    n: usize,
+) -> fmi2Status {
     inst.error(
         function,
         &format!("argument '{what}' is NULL but nvr = {n}"),
     )
 }
 
-unsafe fn c_str(p: fmi2String) -> Option<String> {
+pub(crate) unsafe fn c_str(p: fmi2String) -> Option<String> {
     if p.is_null() {
         None
     } else {
@@ -186,8 +212,25 @@ pub unsafe extern "C" fn fmi2SetDebugLogging<M: FmuModel>(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    const F: &str = "fmi2SetDebugLogging";
-    guarded::<M>(c, F, |inst| {
+    set_debug_logging::<M>(
+        Api::Fmi2,
+        c,
+        loggingOn != fmi2False,
+        nCategories,
+        categories,
+    )
+}
+
+/// `fmi2SetDebugLogging` / `fmi3SetDebugLogging`.
+pub(crate) unsafe fn set_debug_logging<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    logging_on: bool,
+    nCategories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    let F = crate::instance::names(api).set_debug_logging;
+    guarded_in::<M>(api, c, F, |inst| {
         let Some(cats) = in_slice(categories, nCategories) else {
             return inst.error(
                 F,
@@ -202,7 +245,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging<M: FmuModel>(
             }
         }
         let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-        inst.set_debug_logging(loggingOn != fmi2False, &refs)
+        inst.set_debug_logging(logging_on, &refs)
     })
 }
 
@@ -301,8 +344,14 @@ pub unsafe extern "C" fn fmi2Instantiate<M: FmuModel>(
 }
 
 pub unsafe extern "C" fn fmi2FreeInstance<M: FmuModel>(c: fmi2Component) {
+    free_instance::<M>(Api::Fmi2, c)
+}
+
+/// `fmi2FreeInstance` / `fmi3FreeInstance`: anything but a live instance of `api` is
+/// ignored.
+pub(crate) unsafe fn free_instance<M: FmuModel>(api: Api, c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        if let Some(inst) = instance::<M>(c) {
+        if let Some(inst) = instance::<M>(api, c) {
             inst.invalidate();
             drop(Box::from_raw(c as *mut Instance<M>));
         }
@@ -346,6 +395,54 @@ pub unsafe extern "C" fn fmi2Reset<M: FmuModel>(c: fmi2Component) -> fmi2Status 
     guarded::<M>(c, "fmi2Reset", |i| i.reset())
 }
 
+/// FMI 3.0 passes the length of the values array too: every variable of this FMU is a
+/// scalar, so it must equal the number of value references (checked before either
+/// array is read).
+pub(crate) fn check_n_values<M: FmuModel>(
+    inst: &Instance<M>,
+    F: &str,
+    nvr: usize,
+    n_values: Option<usize>,
+) -> Result<(), fmi2Status> {
+    match n_values {
+        Some(n) if n != nvr => Err(inst.error(
+            F,
+            &format!(
+                "nValues = {n} but nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// A get or set of `nvr` values (`n_values`: FMI 3.0's array length): the count and
+/// the reference array checked, the values array made by `values` (None: NULL), then
+/// `call` on the instance.
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn array_call<M: FmuModel, S>(
+    api: Api,
+    F: &str,
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    n_values: Option<usize>,
+    values: impl FnOnce(usize) -> Option<S>,
+    call: impl FnOnce(&mut Instance<M>, &[u32], S) -> fmi2Status,
+) -> fmi2Status {
+    guarded_in::<M>(api, c, F, |inst| {
+        if let Err(s) = check_n_values(inst, F, nvr, n_values) {
+            return s;
+        }
+        let Some(vrs) = in_slice(vr, nvr) else {
+            return null_array(inst, F, "vr", nvr);
+        };
+        let Some(values) = values(nvr) else {
+            return null_array(inst, F, "value", nvr);
+        };
+        call(inst, vrs, values)
+    })
+}
+
 macro_rules! getter {
     ($fname:ident, $t:ty, $method:ident) => {
         pub unsafe extern "C" fn $fname<M: FmuModel>(
@@ -354,15 +451,10 @@ macro_rules! getter {
             nvr: usize,
             value: *mut $t,
         ) -> fmi2Status {
-            const F: &str = stringify!($fname);
-            guarded::<M>(c, F, |inst| {
-                let Some(vrs) = in_slice(vr, nvr) else {
-                    return null_array(inst, F, "vr", nvr);
-                };
-                let Some(out) = out_slice(value, nvr) else {
-                    return null_array(inst, F, "value", nvr);
-                };
-                inst.$method(vrs, out)
+            let f = stringify!($fname);
+            let out = |n| out_slice(value, n);
+            array_call::<M, _>(Api::Fmi2, f, c, vr, nvr, None, out, |i, v, o| {
+                i.$method(v, o)
             })
         }
     };
@@ -376,15 +468,10 @@ macro_rules! setter {
             nvr: usize,
             value: *const $t,
         ) -> fmi2Status {
-            const F: &str = stringify!($fname);
-            guarded::<M>(c, F, |inst| {
-                let Some(vrs) = in_slice(vr, nvr) else {
-                    return null_array(inst, F, "vr", nvr);
-                };
-                let Some(values) = in_slice(value, nvr) else {
-                    return null_array(inst, F, "value", nvr);
-                };
-                inst.$method(vrs, values)
+            let f = stringify!($fname);
+            let values = |n| in_slice(value, n);
+            array_call::<M, _>(Api::Fmi2, f, c, vr, nvr, None, values, |i, v, x| {
+                i.$method(v, x)
             })
         }
     };
@@ -395,8 +482,32 @@ getter!(fmi2GetInteger, fmi2Integer, get_integer);
 setter!(fmi2SetReal, fmi2Real, set_real);
 setter!(fmi2SetInteger, fmi2Integer, set_integer);
 
-/// Get/set of a type this FMU has no variables of: argument checks, then "unknown
-/// value reference" for any reference given.
+/// Get/set of a type this FMU has no variables of: argument checks (`values`: whether
+/// the values array is there; `n_values`: FMI 3.0's array length), then "unknown value
+/// reference" for any reference given.
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn no_variables<M: FmuModel>(
+    api: Api,
+    F: &str,
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    values: bool,
+    n_values: Option<usize>,
+    call: Call,
+    type_name: &str,
+) -> fmi2Status {
+    guarded_in::<M>(api, c, F, |inst| {
+        if let Err(s) = check_n_values(inst, F, nvr, n_values) {
+            return s;
+        }
+        match (in_slice(vr, nvr), values || nvr == 0) {
+            (Some(vrs), true) => inst.no_variables_of_type(F, call, vrs, type_name),
+            _ => null_array(inst, F, "vr/value", nvr),
+        }
+    })
+}
+
 macro_rules! no_variables_of {
     ($fname:ident, $ptr:ty, $slice:ident, $call:expr, $type_name:literal) => {
         pub unsafe extern "C" fn $fname<M: FmuModel>(
@@ -405,11 +516,18 @@ macro_rules! no_variables_of {
             nvr: usize,
             value: $ptr,
         ) -> fmi2Status {
-            const F: &str = stringify!($fname);
-            guarded::<M>(c, F, |inst| match (in_slice(vr, nvr), $slice(value, nvr)) {
-                (Some(vrs), Some(_)) => inst.no_variables_of_type(F, $call, vrs, $type_name),
-                _ => null_array(inst, F, "vr/value", nvr),
-            })
+            let f = stringify!($fname);
+            no_variables::<M>(
+                Api::Fmi2,
+                f,
+                c,
+                vr,
+                nvr,
+                !value.is_null(),
+                None,
+                $call,
+                $type_name,
+            )
         }
     };
 }
@@ -443,12 +561,39 @@ no_variables_of!(
     "String"
 );
 
-unsafe fn state_box<'a, M: FmuModel>(s: fmi2FMUstate) -> Option<&'a mut StateBox<M>> {
+unsafe fn state_box<'a, M: FmuModel>(api: Api, s: fmi2FMUstate) -> Option<&'a mut StateBox<M>> {
     if s.is_null() {
         return None;
     }
     let b = &mut *(s as *mut StateBox<M>);
-    (b.magic == state_magic::<M>()).then_some(b)
+    (b.magic == state_magic::<M>(api)).then_some(b)
+}
+
+/// Why `s` is not a state of `api` (`what` names it in the message): NULL, a state of
+/// the other standard's instances (said so), or anything else.
+unsafe fn not_a_state<M: FmuModel>(
+    inst: &Instance<M>,
+    F: &str,
+    what: &str,
+    s: fmi2FMUstate,
+    null_allowed: bool,
+) -> fmi2Status {
+    let api = inst.api();
+    let message = if state_box::<M>(other(api), s).is_some() {
+        format!(
+            "{what} is a state of an {} instance (this is an {} instance): the standards' \
+             states are not interchangeable",
+            other(api).as_str(),
+            api.as_str()
+        )
+    } else if null_allowed {
+        format!("{what} is neither NULL nor a state of this FMU")
+    } else if what.starts_with('*') {
+        format!("{what} is not a state of this FMU")
+    } else {
+        format!("{what} is NULL or not a state of this FMU")
+    };
+    inst.error(F, &message)
 }
 
 /// Stores `core` in `*slot`: reusing the state it points to, or allocating one.
@@ -458,33 +603,64 @@ unsafe fn store_state<M: FmuModel>(
     slot: *mut fmi2FMUstate,
     core: Core<M>,
 ) -> fmi2Status {
+    let api = inst.api();
     if (*slot).is_null() {
         *slot = Box::into_raw(Box::new(StateBox {
-            magic: state_magic::<M>(),
+            magic: state_magic::<M>(api),
             core,
         })) as fmi2FMUstate;
         return fmi2OK;
     }
-    match state_box::<M>(*slot) {
+    match state_box::<M>(api, *slot) {
         Some(b) => {
             b.core = core;
             fmi2OK
         }
-        None => inst.error(
+        None => not_a_state(
+            inst,
             function,
-            "*FMUstate is neither NULL nor a state of this FMU",
+            &format!("*{}", inst.names().fmu_state),
+            *slot,
+            true,
         ),
     }
+}
+
+/// Runs `f` on the instance and the live state `s` of `api` (the function's name
+/// picked from the standard's names); anything else as `s` is refused, naming it.
+unsafe fn on_state<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    s: fmi2FMUstate,
+    function: fn(&crate::instance::Names) -> &'static str,
+    f: impl FnOnce(&mut Instance<M>, &'static str, &mut StateBox<M>) -> fmi2Status,
+) -> fmi2Status {
+    let n = crate::instance::names(api);
+    let F = function(n);
+    guarded_in::<M>(api, c, F, |inst| match state_box::<M>(api, s) {
+        Some(b) => f(inst, F, b),
+        None => not_a_state(inst, F, n.fmu_state, s, false),
+    })
 }
 
 pub unsafe extern "C" fn fmi2GetFMUstate<M: FmuModel>(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetFMUstate";
-    guarded::<M>(c, F, |inst| {
+    get_fmu_state::<M>(Api::Fmi2, c, FMUstate)
+}
+
+/// `fmi2GetFMUstate` / `fmi3GetFMUState`.
+pub(crate) unsafe fn get_fmu_state<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let n = crate::instance::names(api);
+    let F = n.get_fmu_state;
+    guarded_in::<M>(api, c, F, |inst| {
         if FMUstate.is_null() {
-            return inst.error(F, "argument 'FMUstate' is NULL");
+            return inst.error(F, &format!("argument '{}' is NULL", n.fmu_state));
         }
         match inst.snapshot() {
             Ok(core) => store_state(inst, F, FMUstate, core),
@@ -497,36 +673,57 @@ pub unsafe extern "C" fn fmi2SetFMUstate<M: FmuModel>(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2SetFMUstate";
-    guarded::<M>(c, F, |inst| match state_box::<M>(FMUstate) {
-        Some(b) => inst.restore(&b.core),
-        None => inst.error(F, "FMUstate is NULL or not a state of this FMU"),
-    })
+    set_fmu_state::<M>(Api::Fmi2, c, FMUstate)
+}
+
+/// `fmi2SetFMUstate` / `fmi3SetFMUState`.
+pub(crate) unsafe fn set_fmu_state<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+) -> fmi2Status {
+    on_state::<M>(
+        api,
+        c,
+        FMUstate,
+        |n| n.set_fmu_state,
+        |inst, _, b| inst.restore(&b.core),
+    )
 }
 
 pub unsafe extern "C" fn fmi2FreeFMUstate<M: FmuModel>(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2FreeFMUstate";
-    guarded::<M>(c, F, |inst| {
+    free_fmu_state::<M>(Api::Fmi2, c, FMUstate)
+}
+
+/// `fmi2FreeFMUstate` / `fmi3FreeFMUState`.
+pub(crate) unsafe fn free_fmu_state<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let n = crate::instance::names(api);
+    let F = n.free_fmu_state;
+    guarded_in::<M>(api, c, F, |inst| {
         if let Err(s) = inst.check(Call::FmuState, F) {
             return s;
         }
         if FMUstate.is_null() {
-            return inst.error(F, "argument 'FMUstate' is NULL");
+            return inst.error(F, &format!("argument '{}' is NULL", n.fmu_state));
         }
         if (*FMUstate).is_null() {
             return fmi2OK;
         }
-        match state_box::<M>(*FMUstate) {
+        match state_box::<M>(api, *FMUstate) {
             Some(b) => {
                 b.magic = 0;
                 drop(Box::from_raw(*FMUstate as *mut StateBox<M>));
                 *FMUstate = std::ptr::null_mut();
                 fmi2OK
             }
-            None => inst.error(F, "*FMUstate is not a state of this FMU"),
+            None => not_a_state(inst, F, &format!("*{}", n.fmu_state), *FMUstate, false),
         }
     })
 }
@@ -536,11 +733,18 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize<M: FmuModel>(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    const F: &str = "fmi2SerializedFMUstateSize";
-    guarded::<M>(c, F, |inst| {
-        let Some(b) = state_box::<M>(FMUstate) else {
-            return inst.error(F, "FMUstate is NULL or not a state of this FMU");
-        };
+    serialized_fmu_state_size::<M>(Api::Fmi2, c, FMUstate, size)
+}
+
+/// `fmi2SerializedFMUstateSize` / `fmi3SerializedFMUStateSize`.
+pub(crate) unsafe fn serialized_fmu_state_size<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    let name = |n: &crate::instance::Names| n.serialized_fmu_state_size;
+    on_state::<M>(api, c, FMUstate, name, |inst, F, b| {
         if size.is_null() {
             return inst.error(F, "argument 'size' is NULL");
         }
@@ -560,30 +764,43 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate<M: FmuModel>(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    const F: &str = "fmi2SerializeFMUstate";
-    guarded::<M>(c, F, |inst| {
-        let Some(b) = state_box::<M>(FMUstate) else {
-            return inst.error(F, "FMUstate is NULL or not a state of this FMU");
-        };
-        let bytes = match inst.serialize(F, &b.core) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        if size < bytes.len() {
-            return inst.error(
-                F,
-                &format!(
-                    "buffer of {size} bytes is smaller than the {} bytes needed",
-                    bytes.len()
-                ),
-            );
-        }
-        let Some(out) = out_slice(serializedState as *mut u8, bytes.len()) else {
-            return inst.error(F, "argument 'serializedState' is NULL");
-        };
-        out.copy_from_slice(&bytes);
-        fmi2OK
-    })
+    serialize_fmu_state::<M>(Api::Fmi2, c, FMUstate, serializedState as *mut u8, size)
+}
+
+/// `fmi2SerializeFMUstate` / `fmi3SerializeFMUState`.
+pub(crate) unsafe fn serialize_fmu_state<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    serializedState: *mut u8,
+    size: usize,
+) -> fmi2Status {
+    on_state::<M>(
+        api,
+        c,
+        FMUstate,
+        |n| n.serialize_fmu_state,
+        |inst, F, b| {
+            let bytes = match inst.serialize(F, &b.core) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if size < bytes.len() {
+                return inst.error(
+                    F,
+                    &format!(
+                        "buffer of {size} bytes is smaller than the {} bytes needed",
+                        bytes.len()
+                    ),
+                );
+            }
+            let Some(out) = out_slice(serializedState, bytes.len()) else {
+                return inst.error(F, "argument 'serializedState' is NULL");
+            };
+            out.copy_from_slice(&bytes);
+            fmi2OK
+        },
+    )
 }
 
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate<M: FmuModel>(
@@ -592,12 +809,24 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate<M: FmuModel>(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2DeSerializeFMUstate";
-    guarded::<M>(c, F, |inst| {
+    deserialize_fmu_state::<M>(Api::Fmi2, c, serializedState as *const u8, size, FMUstate)
+}
+
+/// `fmi2DeSerializeFMUstate` / `fmi3DeserializeFMUState`.
+pub(crate) unsafe fn deserialize_fmu_state<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    serializedState: *const u8,
+    size: usize,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let n = crate::instance::names(api);
+    let F = n.deserialize_fmu_state;
+    guarded_in::<M>(api, c, F, |inst| {
         if FMUstate.is_null() {
-            return inst.error(F, "argument 'FMUstate' is NULL");
+            return inst.error(F, &format!("argument '{}' is NULL", n.fmu_state));
         }
-        let Some(bytes) = in_slice(serializedState as *const u8, size) else {
+        let Some(bytes) = in_slice(serializedState, size) else {
             return inst.error(
                 F,
                 &format!("argument 'serializedState' is NULL but size = {size}"),
@@ -655,8 +884,24 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives<M: FmuModel>(
     order: *const fmi2Integer,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetRealOutputDerivatives";
-    guarded::<M>(c, F, |inst| {
+    output_derivatives::<M>(Api::Fmi2, c, vr, nvr, order, value, None)
+}
+
+/// `fmi2GetRealOutputDerivatives` / `fmi3GetOutputDerivatives`.
+pub(crate) unsafe fn output_derivatives<M: FmuModel>(
+    api: Api,
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
+    n_values: Option<usize>,
+) -> fmi2Status {
+    let F = crate::instance::names(api).get_output_derivatives;
+    guarded_in::<M>(api, c, F, |inst| {
+        if let Err(s) = check_n_values(inst, F, nvr, n_values) {
+            return s;
+        }
         match (
             in_slice(vr, nvr),
             in_slice(order, nvr),
@@ -809,23 +1054,25 @@ macro_rules! fmi2_signatures {
     };
 }
 
+/// Exports each function of a signature list (FMI 2.0's or FMI 3.0's) for one model,
+/// forwarding to the generic function of the same name in the crate's module `$glue`
+/// (`glue`, `glue3`), and a function
+/// `$getter` returning them as a `$table`.
 #[doc(hidden)]
 #[macro_export]
-macro_rules! __fmi2_export_each {
-    (($model:ty) $($name:ident($($arg:ident: $t:ty),*) -> $ret:ty;)*) => {
+macro_rules! __fmi_export_each {
+    (($model:ty, $glue:ident, $table:ident, $getter:ident) $($name:ident($($arg:ident: $t:ty),*) -> $ret:ty;)*) => {
         $(
             #[no_mangle]
             pub unsafe extern "C" fn $name($($arg: $t),*) -> $ret {
-                $crate::glue::$name::<$model>($($arg),*)
+                $crate::$glue::$name::<$model>($($arg),*)
             }
         )*
 
         /// The exported functions above as a table: what an importer that loads this
         /// library sees.
-        pub fn exported_functions() -> $crate::glue::Fmi2Functions {
-            $crate::glue::Fmi2Functions {
-                $($name,)*
-            }
+        pub fn $getter() -> $crate::$glue::$table {
+            $crate::$glue::$table { $($name,)* }
         }
     };
 }
@@ -836,23 +1083,31 @@ macro_rules! __fmi2_export_each {
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
-        $crate::fmi2_signatures!($crate::__fmi2_export_each, $model);
+        $crate::fmi2_signatures!(
+            $crate::__fmi_export_each,
+            $model,
+            glue,
+            Fmi2Functions,
+            exported_functions
+        );
     };
 }
 
-macro_rules! fmi2_table {
-    (() $($name:ident($($arg:ident: $t:ty),*) -> $ret:ty;)*) => {
-        /// The 34 functions of one model, as function pointers: how a master that loads
-        /// a library sees them, and how the tests drive a model that is not exported.
+/// A table of function pointers, one per function of a signature list, for one model.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi_table {
+    (($table:ident, $what:literal) $($name:ident($($arg:ident: $t:ty),*) -> $ret:ty;)*) => {
+        #[doc = $what]
         #[allow(non_snake_case)]
         #[derive(Clone, Copy)]
-        pub struct Fmi2Functions {
+        pub struct $table {
             $(pub $name: unsafe extern "C" fn($($t),*) -> $ret,)*
         }
 
-        impl Fmi2Functions {
-            pub fn of<M: FmuModel>() -> Self {
-                Fmi2Functions {
+        impl $table {
+            pub fn of<M: $crate::model::FmuModel>() -> Self {
+                $table {
                     $($name: $name::<M>,)*
                 }
             }
@@ -860,7 +1115,12 @@ macro_rules! fmi2_table {
     };
 }
 
-crate::fmi2_signatures!(fmi2_table,);
+crate::fmi2_signatures!(
+    crate::__fmi_table,
+    Fmi2Functions,
+    "The 34 functions of one model, as function pointers: how a master that loads a \
+     library sees them, and how the tests drive a model that is not exported."
+);
 
 #[cfg(test)]
 mod tests {

@@ -1,18 +1,22 @@
-//! One FMU instance in safe Rust, generic over the model ([`FmuModel`]): the FMI 2.0
-//! rules (state machine, argument checks, value references, communication points,
-//! logging) written once.
+//! One FMU instance in safe Rust, generic over the model ([`FmuModel`]): the rules
+//! (state machine, argument checks, value references, communication points, logging)
+//! written once for FMI 2.0 and FMI 3.0. What differs between the standards (the
+//! state-machine table, function names in messages, the FMU-state tag, how a step that
+//! cannot be completed is answered) is selected by the instance's [`Api`]; what FMI 3.0
+//! adds (the independent variable, input derivatives as variables) is in
+//! [`crate::fmi3::instance`].
 //!
 //! Every method validates all of its arguments before changing anything, so a call that
 //! returns `fmi2Error` leaves the instance exactly as it was. Argument and call-sequence
 //! errors do not move the instance into the Error state (the importer may carry on or
 //! restore a state); a panic caught at the C boundary moves it to Fatal.
 
-#![allow(non_upper_case_globals)]
+#![allow(non_upper_case_globals, non_snake_case)]
 
 use super::fmu_state;
 use super::logging::{Category, Logger};
 use super::model::{FmuModel, Notes};
-use super::state_machine::{allowed, allowed_states, Call, FmuState};
+use super::state_machine::{allowed_in, allowed_states_in, Api, Call, FmuState};
 use super::types::*;
 use super::variables::{self, Binding, Causality, VarType, Variability, Variable};
 use std::path::PathBuf;
@@ -64,11 +68,109 @@ impl<M: FmuModel> Default for Core<M> {
     }
 }
 
-/// The first eight bytes of a live instance of model `M`: its state magic and "INST",
-/// so that a component of another model (or anything else) is refused, not misread.
-fn instance_magic<M: FmuModel>() -> u64 {
+/// The first eight bytes of a live instance of model `M`: its state magic and "INST"
+/// (FMI 2.0) or "INS3" (FMI 3.0), so that a component of another model or of the other
+/// standard (or anything else) is refused, not misread.
+fn instance_magic<M: FmuModel>(api: Api) -> u64 {
+    magic::<M>(api, *b"INS")
+}
+
+/// Model `M`'s state magic, then `kind` and "T" (FMI 2.0) or "3" (FMI 3.0): the first
+/// eight bytes of the live objects the C API hands out.
+pub(crate) fn magic<M: FmuModel>(api: Api, kind: [u8; 3]) -> u64 {
     let [a, b, c, d] = M::info().state_magic;
-    u64::from_le_bytes([a, b, c, d, b'I', b'N', b'S', b'T'])
+    let last = match api {
+        Api::Fmi2 => b'T',
+        Api::Fmi3 => b'3',
+    };
+    u64::from_le_bytes([a, b, c, d, kind[0], kind[1], kind[2], last])
+}
+
+/// The names a standard gives the functions and arguments the messages mention.
+#[derive(Debug)]
+pub(crate) struct Names {
+    pub set_debug_logging: &'static str,
+    /// Where the tolerance, start and stop time are given.
+    pub setup_experiment: &'static str,
+    pub enter_initialization_mode: &'static str,
+    pub exit_initialization_mode: &'static str,
+    pub terminate: &'static str,
+    pub reset: &'static str,
+    pub get_real: &'static str,
+    pub get_integer: &'static str,
+    pub set_real: &'static str,
+    pub set_integer: &'static str,
+    pub get_output_derivatives: &'static str,
+    pub do_step: &'static str,
+    pub get_fmu_state: &'static str,
+    pub set_fmu_state: &'static str,
+    pub free_fmu_state: &'static str,
+    pub serialized_fmu_state_size: &'static str,
+    pub serialize_fmu_state: &'static str,
+    pub deserialize_fmu_state: &'static str,
+    /// The argument holding an FMU state.
+    pub fmu_state: &'static str,
+    /// Where the importer reads the time a failed step reached.
+    pub last_successful_time: &'static str,
+    pub real: &'static str,
+    pub integer: &'static str,
+}
+
+pub(crate) const FMI2_NAMES: Names = Names {
+    set_debug_logging: "fmi2SetDebugLogging",
+    setup_experiment: "fmi2SetupExperiment",
+    enter_initialization_mode: "fmi2EnterInitializationMode",
+    exit_initialization_mode: "fmi2ExitInitializationMode",
+    terminate: "fmi2Terminate",
+    reset: "fmi2Reset",
+    get_real: "fmi2GetReal",
+    get_integer: "fmi2GetInteger",
+    set_real: "fmi2SetReal",
+    set_integer: "fmi2SetInteger",
+    get_output_derivatives: "fmi2GetRealOutputDerivatives",
+    do_step: "fmi2DoStep",
+    get_fmu_state: "fmi2GetFMUstate",
+    set_fmu_state: "fmi2SetFMUstate",
+    free_fmu_state: "fmi2FreeFMUstate",
+    serialized_fmu_state_size: "fmi2SerializedFMUstateSize",
+    serialize_fmu_state: "fmi2SerializeFMUstate",
+    deserialize_fmu_state: "fmi2DeSerializeFMUstate",
+    fmu_state: "FMUstate",
+    last_successful_time: "fmi2GetRealStatus(fmi2LastSuccessfulTime)",
+    real: "Real",
+    integer: "Integer",
+};
+
+pub(crate) const FMI3_NAMES: Names = Names {
+    set_debug_logging: "fmi3SetDebugLogging",
+    setup_experiment: "fmi3EnterInitializationMode",
+    enter_initialization_mode: "fmi3EnterInitializationMode",
+    exit_initialization_mode: "fmi3ExitInitializationMode",
+    terminate: "fmi3Terminate",
+    reset: "fmi3Reset",
+    get_real: "fmi3GetFloat64",
+    get_integer: "fmi3GetInt32",
+    set_real: "fmi3SetFloat64",
+    set_integer: "fmi3SetInt32",
+    get_output_derivatives: "fmi3GetOutputDerivatives",
+    do_step: "fmi3DoStep",
+    get_fmu_state: "fmi3GetFMUState",
+    set_fmu_state: "fmi3SetFMUState",
+    free_fmu_state: "fmi3FreeFMUState",
+    serialized_fmu_state_size: "fmi3SerializedFMUStateSize",
+    serialize_fmu_state: "fmi3SerializeFMUState",
+    deserialize_fmu_state: "fmi3DeserializeFMUState",
+    fmu_state: "FMUState",
+    last_successful_time: "lastSuccessfulTime",
+    real: "Float64",
+    integer: "Int32",
+};
+
+pub(crate) fn names(api: Api) -> &'static Names {
+    match api {
+        Api::Fmi2 => &FMI2_NAMES,
+        Api::Fmi3 => &FMI3_NAMES,
+    }
 }
 
 /// `repr(C)` keeps `magic` at offset 0 (see `glue::StateBox`): validating a component
@@ -76,15 +178,12 @@ fn instance_magic<M: FmuModel>() -> u64 {
 #[repr(C)]
 pub struct Instance<M> {
     magic: u64,
+    api: Api,
     name: String,
     pub(crate) logger: Logger,
     /// The decoded `fmuResourceLocation` (kept for logs).
     pub(crate) resource_dir: Option<PathBuf>,
     pub(crate) core: Core<M>,
-}
-
-fn state_name(s: FmuState) -> String {
-    format!("{s:?}")
 }
 
 /// Relative tolerance for comparing communication points.
@@ -125,12 +224,32 @@ impl<M> Instance<M> {
     pub fn name(&self) -> &str {
         &self.name
     }
+
+    /// The standard this instance was created through.
+    pub fn api(&self) -> Api {
+        self.api
+    }
+
+    pub(crate) fn names(&self) -> &'static Names {
+        names(self.api)
+    }
+
+    fn state_name(&self, s: FmuState) -> String {
+        self.api.state_name(s)
+    }
 }
 
 impl<M: FmuModel> Instance<M> {
+    /// An FMI 2.0 instance.
     pub fn new(name: &str, logger: Logger, resource_dir: Option<PathBuf>) -> Self {
+        Self::new_for(Api::Fmi2, name, logger, resource_dir)
+    }
+
+    /// An instance of `api` (the logger should be of the same standard).
+    pub fn new_for(api: Api, name: &str, logger: Logger, resource_dir: Option<PathBuf>) -> Self {
         Instance {
-            magic: instance_magic::<M>(),
+            magic: instance_magic::<M>(api),
+            api,
             name: name.to_string(),
             logger,
             resource_dir,
@@ -138,9 +257,15 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    /// Whether this looks like a live instance made by [`Instance::new`].
+    /// Whether this looks like a live instance made by [`Instance::new`] (of either
+    /// standard).
     pub fn is_valid(&self) -> bool {
-        self.magic == instance_magic::<M>()
+        self.is_valid_for(Api::Fmi2) || self.is_valid_for(Api::Fmi3)
+    }
+
+    /// Whether this looks like a live instance of `api`.
+    pub fn is_valid_for(&self, api: Api) -> bool {
+        self.magic == instance_magic::<M>(api)
     }
 
     pub fn invalidate(&mut self) {
@@ -169,7 +294,7 @@ impl<M: FmuModel> Instance<M> {
     /// Checks the state machine; logs "illegal call sequence" when the call is refused.
     #[inline]
     pub fn check(&self, call: Call, function: &str) -> Result<(), fmi2Status> {
-        if allowed(call, self.core.state) {
+        if allowed_in(self.api, call, self.core.state) {
             Ok(())
         } else {
             Err(self.refuse_call(call, function))
@@ -178,7 +303,10 @@ impl<M: FmuModel> Instance<M> {
 
     #[cold]
     fn refuse_call(&self, call: Call, function: &str) -> fmi2Status {
-        let states: Vec<String> = allowed_states(call).into_iter().map(state_name).collect();
+        let states: Vec<String> = allowed_states_in(self.api, call)
+            .into_iter()
+            .map(|s| self.state_name(s))
+            .collect();
         let allowed_in = if states.is_empty() {
             "never (no asynchronous steps)".to_string()
         } else {
@@ -188,13 +316,13 @@ impl<M: FmuModel> Instance<M> {
             function,
             &format!(
                 "illegal call sequence: not allowed in state {} (allowed in: {allowed_in})",
-                state_name(self.core.state)
+                self.state_name(self.core.state)
             ),
         )
     }
 
     pub fn set_debug_logging(&mut self, on: bool, names: &[&str]) -> fmi2Status {
-        const F: &str = "fmi2SetDebugLogging";
+        let F = self.names().set_debug_logging;
         if let Err(s) = self.check(Call::SetDebugLogging, F) {
             return s;
         }
@@ -214,6 +342,39 @@ impl<M: FmuModel> Instance<M> {
         if let Err(s) = self.check(Call::SetupExperiment, F) {
             return s;
         }
+        self.apply_setup(F, tolerance, start_time, stop_time)
+    }
+
+    /// FMI 3.0's `fmi3EnterInitializationMode`: FMI 2.0's `fmi2SetupExperiment` and
+    /// `fmi2EnterInitializationMode` in one call, all arguments checked before anything
+    /// changes.
+    pub fn enter_initialization_mode_with(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> fmi2Status {
+        let F = self.names().enter_initialization_mode;
+        if let Err(s) = self.check(Call::EnterInitializationMode, F) {
+            return s;
+        }
+        let status = self.apply_setup(F, tolerance, start_time, stop_time);
+        if status == fmi2Error {
+            return status;
+        }
+        self.core.state = FmuState::InitializationMode;
+        self.event("entered initialization mode");
+        status
+    }
+
+    /// Checks and applies the tolerance, start and stop time (the state was checked).
+    fn apply_setup(
+        &mut self,
+        F: &str,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> fmi2Status {
         if !start_time.is_finite() {
             return self.error(F, &format!("startTime = {start_time} must be finite"));
         }
@@ -258,7 +419,7 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn exit_initialization_mode(&mut self) -> fmi2Status {
-        const F: &str = "fmi2ExitInitializationMode";
+        let F = self.names().exit_initialization_mode;
         if let Err(s) = self.check(Call::ExitInitializationMode, F) {
             return s;
         }
@@ -276,7 +437,7 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn terminate(&mut self) -> fmi2Status {
-        if let Err(s) = self.check(Call::Terminate, "fmi2Terminate") {
+        if let Err(s) = self.check(Call::Terminate, self.names().terminate) {
             return s;
         }
         self.core.state = FmuState::Terminated;
@@ -285,7 +446,7 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn reset(&mut self) -> fmi2Status {
-        if let Err(s) = self.check(Call::Reset, "fmi2Reset") {
+        if let Err(s) = self.check(Call::Reset, self.names().reset) {
             return s;
         }
         self.core = Core::default();
@@ -294,7 +455,12 @@ impl<M: FmuModel> Instance<M> {
     }
 
     #[inline]
-    fn lookup(&self, function: &str, vr: u32, t: VarType) -> Result<&'static Variable, fmi2Status> {
+    pub(crate) fn lookup(
+        &self,
+        function: &str,
+        vr: u32,
+        t: VarType,
+    ) -> Result<&'static Variable, fmi2Status> {
         match variables::find(M::variables(), vr) {
             Some(v) if v.var_type == t => Ok(v),
             found => Err(self.lookup_failed(function, vr, t, found)),
@@ -315,14 +481,25 @@ impl<M: FmuModel> Instance<M> {
                 &format!(
                     "variable '{}' (vr {vr}) is of type {}, not {}",
                     v.name,
-                    v.var_type.as_str(),
-                    t.as_str()
+                    self.type_name(v.var_type),
+                    self.type_name(t)
                 ),
             ),
             None => self.error(
                 function,
-                &format!("unknown value reference {vr} for type {}", t.as_str()),
+                &format!(
+                    "unknown value reference {vr} for type {}",
+                    self.type_name(t)
+                ),
             ),
+        }
+    }
+
+    /// The standard's name of a type (Real/Float64, Integer/Int32).
+    pub(crate) fn type_name(&self, t: VarType) -> &'static str {
+        match t {
+            VarType::Real => self.names().real,
+            VarType::Integer => self.names().integer,
         }
     }
 
@@ -339,7 +516,13 @@ impl<M: FmuModel> Instance<M> {
         self.error(function, why)
     }
 
-    fn get_values(&self, function: &str, vrs: &[u32], out: &mut [f64], t: VarType) -> fmi2Status {
+    pub(crate) fn get_values(
+        &self,
+        function: &str,
+        vrs: &[u32],
+        out: &mut [f64],
+        t: VarType,
+    ) -> fmi2Status {
         if let Err(s) = self.check(Call::GetValues, function) {
             return s;
         }
@@ -415,12 +598,12 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
-        self.get_values("fmi2GetReal", vrs, out, VarType::Real)
+        self.get_values(self.names().get_real, vrs, out, VarType::Real)
     }
 
     pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
         let mut tmp = vec![0.0; vrs.len()];
-        let s = self.get_values("fmi2GetInteger", vrs, &mut tmp, VarType::Integer);
+        let s = self.get_values(self.names().get_integer, vrs, &mut tmp, VarType::Integer);
         if s == fmi2OK {
             for (o, v) in out.iter_mut().zip(tmp) {
                 *o = v as i32;
@@ -450,7 +633,7 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// Whether `v` may be set in the current state (per causality and variability).
-    fn check_settable(&self, function: &str, v: &Variable) -> Result<(), fmi2Status> {
+    pub(crate) fn check_settable(&self, function: &str, v: &Variable) -> Result<(), fmi2Status> {
         let state = self.core.state;
         let before_init = matches!(state, FmuState::Instantiated | FmuState::InitializationMode);
         let ok = match v.causality {
@@ -467,10 +650,11 @@ impl<M: FmuModel> Instance<M> {
         let why = match (v.causality, v.variability) {
             (Causality::Output, _) => "it is an output and can never be set".to_string(),
             (Causality::Parameter, Variability::Fixed) => format!(
-                "it is a fixed parameter: settable only before fmi2ExitInitializationMode (state is {})",
-                state_name(state)
+                "it is a fixed parameter: settable only before {} (state is {})",
+                self.names().exit_initialization_mode,
+                self.state_name(state)
             ),
-            _ => format!("not settable in state {}", state_name(state)),
+            _ => format!("not settable in state {}", self.state_name(state)),
         };
         Err(self.error(
             function,
@@ -478,7 +662,12 @@ impl<M: FmuModel> Instance<M> {
         ))
     }
 
-    fn check_value(&self, function: &str, v: &Variable, value: f64) -> Result<(), fmi2Status> {
+    pub(crate) fn check_value(
+        &self,
+        function: &str,
+        v: &Variable,
+        value: f64,
+    ) -> Result<(), fmi2Status> {
         let in_range = v.range.is_none_or(|r| r.contains(value)) && value.is_finite();
         let integral = v.var_type != VarType::Integer || value.fract() == 0.0;
         if in_range && integral {
@@ -496,7 +685,22 @@ impl<M: FmuModel> Instance<M> {
         ))
     }
 
-    fn set_values(
+    /// Whether `value` may be set to `vr` of type `t` now: the variable exists, has the
+    /// type, is settable in this state, and the value is in its range.
+    pub(crate) fn validate_set(
+        &self,
+        function: &str,
+        vr: u32,
+        value: f64,
+        t: VarType,
+    ) -> Result<&'static Variable, fmi2Status> {
+        let v = self.lookup(function, vr, t)?;
+        self.check_settable(function, v)?;
+        self.check_value(function, v, value)?;
+        Ok(v)
+    }
+
+    pub(crate) fn set_values(
         &mut self,
         function: &str,
         vrs: &[u32],
@@ -508,14 +712,7 @@ impl<M: FmuModel> Instance<M> {
         }
         // Validate everything first: nothing is applied unless all of it is valid.
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = match self.lookup(function, vr, t) {
-                Ok(v) => v,
-                Err(s) => return s,
-            };
-            if let Err(s) = self.check_settable(function, v) {
-                return s;
-            }
-            if let Err(s) = self.check_value(function, v, value) {
+            if let Err(s) = self.validate_set(function, vr, value, t) {
                 return s;
             }
         }
@@ -540,12 +737,12 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        self.set_values("fmi2SetReal", vrs, values, VarType::Real)
+        self.set_values(self.names().set_real, vrs, values, VarType::Real)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
         let v: Vec<f64> = values.iter().map(|&x| x as f64).collect();
-        self.set_values("fmi2SetInteger", vrs, &v, VarType::Integer)
+        self.set_values(self.names().set_integer, vrs, &v, VarType::Integer)
     }
 
     fn derivative_variables(
@@ -626,7 +823,7 @@ impl<M: FmuModel> Instance<M> {
         orders: &[i32],
         out: &mut [f64],
     ) -> fmi2Status {
-        const F: &str = "fmi2GetRealOutputDerivatives";
+        let F = self.names().get_output_derivatives;
         if let Err(s) = self.check(Call::GetRealOutputDerivatives, F) {
             return s;
         }
@@ -664,7 +861,7 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn do_step(&mut self, current: f64, step: f64) -> fmi2Status {
-        const F: &str = "fmi2DoStep";
+        let F = self.names().do_step;
         if let Err(s) = self.check(Call::DoStep, F) {
             return s;
         }
@@ -697,7 +894,10 @@ impl<M: FmuModel> Instance<M> {
             if end > stop + time_tolerance(stop) {
                 return self.error(
                     F,
-                    &format!("step to {end} s would pass the stop time {stop} s set in fmi2SetupExperiment"),
+                    &format!(
+                        "step to {end} s would pass the stop time {stop} s set in {}",
+                        self.names().setup_experiment
+                    ),
                 );
             }
         }
@@ -714,15 +914,28 @@ impl<M: FmuModel> Instance<M> {
                 let reached = failed.reached;
                 self.core.last_successful_time = reached;
                 self.core.state = FmuState::StepFailed;
+                // FMI 2.0: fmi2Discard, then the status getters answer. FMI 3.0's
+                // fmi3Discard means "in the same state as before the call", which an
+                // instance at its last accepted point is not: fmi3Error, after which the
+                // standard lets the importer restore a saved FMU state (to retry with
+                // shorter steps), reset or free the instance.
+                let (status, retry) = match self.api {
+                    Api::Fmi2 => (fmi2Discard, ""),
+                    Api::Fmi3 => (
+                        fmi2Error,
+                        "; the instance stays there (fmi3SetFMUState of a state saved before the step retries it)",
+                    ),
+                };
                 self.log(
-                    fmi2Discard,
+                    status,
                     &format!(
                         "{F}: step {current} s -> {end} s could not be completed ({}); \
-                         fmi2GetRealStatus(fmi2LastSuccessfulTime) = {reached} s",
-                        failed.why
+                         {} = {reached} s{retry}",
+                        failed.why,
+                        self.names().last_successful_time
                     ),
                 );
-                fmi2Discard
+                status
             }
         }
     }
@@ -757,12 +970,12 @@ impl<M: FmuModel> Instance<M> {
 
     /// A copy of everything (for fmi2GetFMUstate).
     pub fn snapshot(&self) -> Result<Core<M>, fmi2Status> {
-        self.check(Call::FmuState, "fmi2GetFMUstate")?;
+        self.check(Call::FmuState, self.names().get_fmu_state)?;
         Ok(self.core.clone())
     }
 
     pub fn restore(&mut self, core: &Core<M>) -> fmi2Status {
-        if let Err(s) = self.check(Call::FmuState, "fmi2SetFMUstate") {
+        if let Err(s) = self.check(Call::FmuState, self.names().set_fmu_state) {
             return s;
         }
         self.core = core.clone();
@@ -771,13 +984,13 @@ impl<M: FmuModel> Instance<M> {
 
     pub fn serialize(&self, function: &str, core: &Core<M>) -> Result<Vec<u8>, fmi2Status> {
         self.check(Call::FmuState, function)?;
-        Ok(fmu_state::encode(core))
+        Ok(fmu_state::encode_for(self.api, core))
     }
 
     pub fn deserialize(&self, bytes: &[u8]) -> Result<Core<M>, fmi2Status> {
-        const F: &str = "fmi2DeSerializeFMUstate";
+        let F = self.names().deserialize_fmu_state;
         self.check(Call::FmuState, F)?;
-        fmu_state::decode(bytes)
+        fmu_state::decode_for(self.api, bytes)
             .map_err(|e| self.error(F, &format!("invalid serialized state: {e}")))
     }
 }

@@ -1,5 +1,6 @@
-//! The NoseGearShimmy FMU: the FMI 2.0 Co-Simulation layer, built as the `cdylib`
-//! importers load (`binaries/<platform>/NoseGearShimmy.*` in the `.fmu`).
+//! The NoseGearShimmy FMU: the FMI 2.0 and FMI 3.0 Co-Simulation layers, built as the
+//! one `cdylib` importers of either standard load (`binaries/<platform>/NoseGearShimmy.*`
+//! in each `.fmu`): it exports the `fmi2*` and the `fmi3*` functions side by side.
 //!
 //! Organised like the FMI Reference FMUs: generic, table-driven glue and one small
 //! model binding.
@@ -15,6 +16,9 @@
 //! - [`glue`]: the 34 `extern "C"` functions, each guarded against panics, and the
 //!   [`export_fmi2!`] macro that exports them for one model.
 //! - [`model_description`]: `modelDescription.xml` generated from a model's table.
+//! - [`fmi3`]: FMI 3.0 Co-Simulation over the same layer: only what FMI 3.0 does
+//!   differently (its C types, its 75 functions and [`export_fmi3!`], the independent
+//!   variable and input derivatives as variables, its model description).
 //!
 //! The gear:
 //! - [`gear`]: the binding of [`shimmy_core::Simulation`] to the layer: its variable table
@@ -26,6 +30,7 @@
 //! [`shimmy_core::params`] API.
 
 pub mod api;
+pub mod fmi3;
 pub mod fmu_state;
 pub mod gear;
 pub mod glue;
@@ -37,4 +42,5 @@ pub mod state_machine;
 pub mod types;
 pub mod variables;
 
+pub use fmi3::glue as glue3;
 pub use gear::{guid, MODEL_IDENTIFIER};

@@ -1,10 +1,15 @@
-//! Logging through the importer's `fmi2CallbackLogger` only.
+//! Logging through the importer's logger only: FMI 2.0's `fmi2CallbackLogger` or FMI
+//! 3.0's `fmi3LogMessageCallback`, with the same categories and switches.
 //!
 //! Messages are formatted in Rust and passed as the message string with no variadic
-//! arguments; `%` is escaped as `%%` because importers run the message through printf.
+//! arguments. FMI 2.0: `%` is escaped as `%%` because importers run the message through
+//! printf. FMI 3.0: the message is not a format; `#` is escaped as `##` (`#<vr>#` refers
+//! to a variable there).
 
 #![allow(non_upper_case_globals)]
 
+use super::fmi3::types::{fmi3LogMessageCallback, LogMessage};
+use super::state_machine::Api;
 use super::types::*;
 use std::ffi::CString;
 
@@ -55,6 +60,19 @@ pub fn escape_percent(text: &str) -> String {
     text.replace('%', "%%")
 }
 
+/// Escapes `#` for FMI 3.0's logger, where `#<vr>#` names a variable.
+pub fn escape_hash(text: &str) -> String {
+    text.replace('#', "##")
+}
+
+/// Where messages go.
+#[derive(Clone, Copy)]
+enum Sink {
+    Fmi2(fmi2CallbackLogger),
+    /// FMI 3.0 allows a NULL logger: then nothing is logged.
+    Fmi3(LogMessage),
+}
+
 /// A C string without interior NULs.
 pub fn c_string(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).unwrap_or_default()
@@ -75,8 +93,12 @@ pub fn c_string(text: &str) -> CString {
 ///
 /// A refused `fmi2Instantiate` is logged whatever `loggingOn` says (`api.rs`): there is
 /// no instance whose logging the importer could switch on to learn why.
+///
+/// FMI 3.0 (section 2.3.1, `fmi3SetDebugLogging`) differs in one rule: `loggingOn =
+/// fmi3True` with named categories switches those on and leaves the others as they were
+/// (its example switches all off first to log one category only).
 pub struct Logger {
-    callback: fmi2CallbackLogger,
+    sink: Sink,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
     enabled: [bool; CATEGORIES.len()],
@@ -90,10 +112,33 @@ impl Logger {
         logging_on: bool,
     ) -> Self {
         Logger {
-            callback,
+            sink: Sink::Fmi2(callback),
             environment,
             instance_name: c_string(instance_name),
             enabled: [logging_on; CATEGORIES.len()],
+        }
+    }
+
+    /// A logger for an FMI 3.0 instance (`callback` may be NULL: nothing is logged).
+    pub fn new_fmi3(
+        callback: LogMessage,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Logger {
+            sink: Sink::Fmi3(callback),
+            environment,
+            instance_name: c_string(instance_name),
+            enabled: [logging_on; CATEGORIES.len()],
+        }
+    }
+
+    /// The standard whose logger this is.
+    pub fn api(&self) -> Api {
+        match self.sink {
+            Sink::Fmi2(_) => Api::Fmi2,
+            Sink::Fmi3(_) => Api::Fmi3,
         }
     }
 
@@ -106,16 +151,27 @@ impl Logger {
         if !self.enabled(category) {
             return;
         }
+        let name = CATEGORIES[category as usize].0;
         // SAFETY: callback and environment came from the importer at instantiation.
         unsafe {
-            send(
-                self.callback,
-                self.environment,
-                &self.instance_name,
-                status,
-                CATEGORIES[category as usize].0,
-                message,
-            );
+            match self.sink {
+                Sink::Fmi2(callback) => send(
+                    callback,
+                    self.environment,
+                    &self.instance_name,
+                    status,
+                    name,
+                    message,
+                ),
+                Sink::Fmi3(Some(callback)) => send3(
+                    callback,
+                    self.environment,
+                    status,
+                    name,
+                    &fmi3_text(message),
+                ),
+                Sink::Fmi3(None) => {}
+            }
         }
     }
 
@@ -145,8 +201,10 @@ impl Logger {
         }
         self.enabled = if all {
             [on; CATEGORIES.len()]
-        } else if on {
+        } else if on && self.api() == Api::Fmi2 {
             named
+        } else if on {
+            std::array::from_fn(|i| self.enabled[i] || named[i])
         } else {
             std::array::from_fn(|i| self.enabled[i] && !named[i])
         };
@@ -179,6 +237,34 @@ pub unsafe fn send(
     )
 }
 
+/// A model's message as an FMI 3.0 instance logs it: the model speaks of the FMI 2.0
+/// call that FMI 3.0 merged into `fmi3EnterInitializationMode`.
+fn fmi3_text(message: &str) -> std::borrow::Cow<'_, str> {
+    if message.contains("fmi2SetupExperiment") {
+        message
+            .replace("fmi2SetupExperiment", "fmi3EnterInitializationMode")
+            .into()
+    } else {
+        message.into()
+    }
+}
+
+/// Calls an FMI 3.0 logger with a message (`#` escaped here).
+///
+/// # Safety
+/// `callback` must be the importer's logger and `environment` the value it expects back.
+pub unsafe fn send3(
+    callback: fmi3LogMessageCallback,
+    environment: fmi2ComponentEnvironment,
+    status: fmi2Status,
+    category: &str,
+    message: &str,
+) {
+    let category = c_string(category);
+    let message = c_string(&escape_hash(message));
+    callback(environment, status, category.as_ptr(), message.as_ptr())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,5 +273,28 @@ mod tests {
     fn percent_is_escaped() {
         assert_eq!(escape_percent("5% of 100%"), "5%% of 100%%");
         assert_eq!(c_string("a\0b").as_bytes(), b"a b");
+        assert_eq!(escape_hash("#3# and ##"), "##3## and ####");
+    }
+
+    unsafe extern "C" fn ignore(
+        _: fmi2ComponentEnvironment,
+        _: fmi2String,
+        _: fmi2Status,
+        _: fmi2String,
+        _: fmi2String,
+    ) {
+    }
+
+    #[test]
+    fn switching_named_categories_on_differs_between_the_standards() {
+        let mut two = Logger::new(fixed_args_logger(ignore), std::ptr::null_mut(), "x", true);
+        let mut three = Logger::new_fmi3(None, std::ptr::null_mut(), "x", true);
+        for l in [&mut two, &mut three] {
+            l.set_debug_logging(false, &["logEvents"]).unwrap();
+            l.set_debug_logging(true, &["logEvents"]).unwrap();
+        }
+        // FMI 2.0: only the named ones; FMI 3.0: the named ones in addition.
+        assert!(two.enabled(Category::Events) && !two.enabled(Category::StatusError));
+        assert!(three.enabled(Category::Events) && three.enabled(Category::StatusError));
     }
 }

@@ -125,6 +125,20 @@ pub trait FmuModel: Clone + Default + fmt::Debug + Send + 'static {
         derivatives: impl Iterator<Item = (usize, f64)>,
     ) -> Result<(), String>;
 
+    /// The first time derivative of input `index` as last set, if the model can say
+    /// (FMI 3.0 reads it back as the variable `der(<input>)`; FMI 2.0 has no getter).
+    fn input_derivative(&self, _index: usize) -> Option<f64> {
+        None
+    }
+
+    /// Where the value references of the variables only FMI 3.0 has begin: the
+    /// independent variable `time` has this one, `der(<input>)` of the Real input with
+    /// index i has this + 1 + i. Every variable of [`FmuModel::variables`] must have a
+    /// smaller one (the FMI 3.0 model description checks it).
+    fn fmi3_value_references_from() -> u32 {
+        1000
+    }
+
     /// The outputs' first time derivatives at the current instant.
     fn output_derivatives(&self) -> Result<Self::Outputs, String>;
 

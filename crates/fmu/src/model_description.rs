@@ -3,6 +3,10 @@
 //! Struct field order is the XSD element order (fmi2ModelDescription.xsd):
 //! CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment,
 //! VendorAnnotations, ModelVariables, ModelStructure.
+//!
+//! The parts FMI 3.0's model description has in the same form (units with their SI
+//! base units and display units, log categories, the default experiment, the XML
+//! writing) are shared with [`crate::fmi3::model_description`].
 
 use super::gear::Gear;
 use super::logging::{CATEGORIES, LOG_ALL};
@@ -38,6 +42,7 @@ pub const UNITS: &[(&str, Exponents)] = &[
     ("m/s2", [0, 1, -2, 0, 0, 0, 0, 0]),
     ("N/m", [1, 0, -2, 0, 0, 0, 0, 0]),
     ("N.s/m", [1, 0, -1, 0, 0, 0, 0, 0]),
+    ("N/s", [1, 1, -3, 0, 0, 0, 0, 0]),
 ];
 
 /// Display units: (unit, display unit, factor) with display = factor · SI value.
@@ -50,15 +55,52 @@ fn is_zero(v: &i32) -> bool {
     *v == 0
 }
 
+/// `<fmiModelDescription>` of either standard: `Id` is the GUID (FMI 2.0) or the
+/// instantiation token (FMI 3.0), `Tail` the attributes only one standard has after the
+/// common ones; the elements are the standard's.
 #[derive(Serialize)]
 #[serde(rename = "fmiModelDescription")]
-struct ModelDescription {
+pub(crate) struct Document<Id, Tail, Cs, Vars, Structure> {
     #[serde(rename = "@fmiVersion")]
-    fmi_version: &'static str,
+    pub fmi_version: &'static str,
     #[serde(rename = "@modelName")]
-    model_name: &'static str,
+    pub model_name: &'static str,
+    #[serde(flatten)]
+    pub id: Id,
+    #[serde(flatten)]
+    pub header: Header,
+    #[serde(flatten)]
+    pub tail: Tail,
+    #[serde(rename = "CoSimulation")]
+    pub co_simulation: Cs,
+    #[serde(rename = "UnitDefinitions")]
+    pub unit_definitions: UnitDefinitions,
+    #[serde(rename = "LogCategories")]
+    pub log_categories: LogCategories,
+    #[serde(rename = "DefaultExperiment")]
+    pub default_experiment: DefaultExperiment,
+    #[serde(rename = "ModelVariables")]
+    pub model_variables: Vars,
+    #[serde(rename = "ModelStructure")]
+    pub model_structure: Structure,
+}
+
+#[derive(Serialize)]
+struct Guid {
     #[serde(rename = "@guid")]
     guid: String,
+}
+
+#[derive(Serialize)]
+struct EventIndicators {
+    #[serde(rename = "@numberOfEventIndicators")]
+    number_of_event_indicators: u32,
+}
+
+/// The attributes of `<fmiModelDescription>` both standards have, after the version,
+/// the name and the GUID or instantiation token.
+#[derive(Serialize)]
+pub(crate) struct Header {
     #[serde(rename = "@description")]
     description: String,
     #[serde(rename = "@version")]
@@ -69,20 +111,18 @@ struct ModelDescription {
     generation_date_and_time: &'static str,
     #[serde(rename = "@variableNamingConvention")]
     variable_naming_convention: &'static str,
-    #[serde(rename = "@numberOfEventIndicators")]
-    number_of_event_indicators: u32,
-    #[serde(rename = "CoSimulation")]
-    co_simulation: CoSimulation,
-    #[serde(rename = "UnitDefinitions")]
-    unit_definitions: UnitDefinitions,
-    #[serde(rename = "LogCategories")]
-    log_categories: LogCategories,
-    #[serde(rename = "DefaultExperiment")]
-    default_experiment: DefaultExperiment,
-    #[serde(rename = "ModelVariables")]
-    model_variables: ModelVariables,
-    #[serde(rename = "ModelStructure")]
-    model_structure: ModelStructure,
+}
+
+impl Header {
+    pub(crate) fn of<M: FmuModel>() -> Self {
+        Header {
+            description: M::description(),
+            version: env!("CARGO_PKG_VERSION"),
+            generation_tool: format!("nose-gear-shimmy {}", env!("CARGO_PKG_VERSION")),
+            generation_date_and_time: GENERATION_DATE_AND_TIME,
+            variable_naming_convention: "flat",
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -112,13 +152,13 @@ struct CoSimulation {
 }
 
 #[derive(Serialize)]
-struct UnitDefinitions {
+pub(crate) struct UnitDefinitions {
     #[serde(rename = "Unit")]
     units: Vec<Unit>,
 }
 
 #[derive(Serialize)]
-struct Unit {
+pub(crate) struct Unit {
     #[serde(rename = "@name")]
     name: &'static str,
     #[serde(rename = "BaseUnit")]
@@ -128,7 +168,7 @@ struct Unit {
 }
 
 #[derive(Serialize)]
-struct BaseUnit {
+pub(crate) struct BaseUnit {
     #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
     kg: i32,
     #[serde(rename = "@m", skip_serializing_if = "is_zero")]
@@ -148,7 +188,7 @@ struct BaseUnit {
 }
 
 #[derive(Serialize)]
-struct DisplayUnit {
+pub(crate) struct DisplayUnit {
     #[serde(rename = "@name")]
     name: &'static str,
     #[serde(rename = "@factor")]
@@ -156,13 +196,13 @@ struct DisplayUnit {
 }
 
 #[derive(Serialize)]
-struct LogCategories {
+pub(crate) struct LogCategories {
     #[serde(rename = "Category")]
     categories: Vec<LogCategory>,
 }
 
 #[derive(Serialize)]
-struct LogCategory {
+pub(crate) struct LogCategory {
     #[serde(rename = "@name")]
     name: &'static str,
     #[serde(rename = "@description")]
@@ -170,7 +210,7 @@ struct LogCategory {
 }
 
 #[derive(Serialize)]
-struct DefaultExperiment {
+pub(crate) struct DefaultExperiment {
     #[serde(rename = "@startTime")]
     start_time: f64,
     #[serde(rename = "@stopTime")]
@@ -187,20 +227,40 @@ struct ModelVariables {
     variables: Vec<ScalarVariable>,
 }
 
+/// The attributes every variable has, in both standards.
+#[derive(Serialize)]
+pub(crate) struct Common {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "@valueReference")]
+    pub value_reference: u32,
+    #[serde(rename = "@description")]
+    pub description: String,
+    #[serde(rename = "@causality")]
+    pub causality: &'static str,
+    #[serde(rename = "@variability")]
+    pub variability: &'static str,
+    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
+    pub initial: Option<&'static str>,
+}
+
+impl Common {
+    pub(crate) fn of(v: &Variable) -> Self {
+        Common {
+            name: v.name.to_string(),
+            value_reference: v.vr,
+            description: v.full_description(),
+            causality: v.causality.as_str(),
+            variability: v.variability.as_str(),
+            initial: v.initial.as_str(),
+        }
+    }
+}
+
 #[derive(Serialize)]
 struct ScalarVariable {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "@valueReference")]
-    value_reference: u32,
-    #[serde(rename = "@description")]
-    description: String,
-    #[serde(rename = "@causality")]
-    causality: &'static str,
-    #[serde(rename = "@variability")]
-    variability: &'static str,
-    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
-    initial: Option<&'static str>,
+    #[serde(flatten)]
+    common: Common,
     #[serde(rename = "Real", skip_serializing_if = "Option::is_none")]
     real: Option<RealAttributes>,
     #[serde(rename = "Integer", skip_serializing_if = "Option::is_none")]
@@ -208,21 +268,21 @@ struct ScalarVariable {
 }
 
 #[derive(Serialize)]
-struct RealAttributes {
+pub(crate) struct RealAttributes {
     #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
-    unit: Option<&'static str>,
+    pub(crate) unit: Option<&'static str>,
     #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
-    display_unit: Option<&'static str>,
+    pub(crate) display_unit: Option<&'static str>,
     #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
-    min: Option<f64>,
+    pub(crate) min: Option<f64>,
     #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
-    max: Option<f64>,
+    pub(crate) max: Option<f64>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
-    start: Option<f64>,
+    pub(crate) start: Option<f64>,
 }
 
 #[derive(Serialize)]
-struct IntegerAttributes {
+pub(crate) struct IntegerAttributes {
     #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
     min: Option<i64>,
     #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
@@ -253,16 +313,17 @@ struct Unknown {
     dependencies: String,
 }
 
-fn finite(v: f64) -> Option<f64> {
+pub(crate) fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
 
-fn scalar_variable(v: &Variable) -> ScalarVariable {
+/// The type-specific attributes of `v`: Real (FMI 3.0: Float64) or Integer (Int32).
+pub(crate) fn attributes(v: &Variable) -> (Option<RealAttributes>, Option<IntegerAttributes>) {
     let (min, max) = match v.range {
         Some(r) => (finite(r.min), finite(r.max)),
         None => (None, None),
     };
-    let (real, integer) = match v.var_type {
+    match v.var_type {
         VarType::Real => (
             Some(RealAttributes {
                 unit: v.unit,
@@ -281,14 +342,13 @@ fn scalar_variable(v: &Variable) -> ScalarVariable {
                 start: v.start.map(|x| x as i64),
             }),
         ),
-    };
+    }
+}
+
+fn scalar_variable(v: &Variable) -> ScalarVariable {
+    let (real, integer) = attributes(v);
     ScalarVariable {
-        name: v.name,
-        value_reference: v.vr,
-        description: v.full_description(),
-        causality: v.causality.as_str(),
-        variability: v.variability.as_str(),
-        initial: v.initial.as_str(),
+        common: Common::of(v),
         real,
         integer,
     }
@@ -296,13 +356,23 @@ fn scalar_variable(v: &Variable) -> ScalarVariable {
 
 /// 1-based indices of `names` in `vars`, space separated.
 fn indices(vars: &[Variable], names: &[&str]) -> Result<String, String> {
+    dependency_list(vars, names, |i, _| i + 1)
+}
+
+/// `names` as `key` (position, variable) gives each in `vars`: ascending, space
+/// separated (FMI 2.0: 1-based indices; FMI 3.0: value references).
+pub(crate) fn dependency_list(
+    vars: &[Variable],
+    names: &[&str],
+    key: impl Fn(usize, &Variable) -> usize,
+) -> Result<String, String> {
     let mut idx = Vec::with_capacity(names.len());
     for n in names {
         let i = vars
             .iter()
             .position(|v| v.name == *n)
             .ok_or_else(|| format!("dependency '{n}' is not a variable"))?;
-        idx.push(i + 1);
+        idx.push(key(i, &vars[i]));
     }
     idx.sort_unstable();
     Ok(idx
@@ -312,25 +382,23 @@ fn indices(vars: &[Variable], names: &[&str]) -> Result<String, String> {
         .join(" "))
 }
 
-/// The gear's complete `modelDescription.xml` text.
-pub fn model_description_xml() -> Result<String, String> {
-    model_description_xml_of::<Gear>()
-}
-
-/// The complete `modelDescription.xml` text of model `M`.
-pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
-    let info = M::info();
-    let vars = M::variables();
+/// `<UnitDefinitions>` for the units of `rows` (variable name, unit, display unit):
+/// each unit once, with its SI base units and its declared display units; a unit or
+/// display unit that is not declared is an error naming the variable.
+pub(crate) fn unit_definitions<'a>(
+    rows: impl IntoIterator<Item = (&'a str, Option<&'a str>, Option<&'a str>)>,
+) -> Result<UnitDefinitions, String> {
+    let rows: Vec<_> = rows.into_iter().collect();
     let mut units: Vec<Unit> = Vec::new();
-    for v in vars {
-        let Some(u) = v.unit else { continue };
+    for &(name, unit, _) in &rows {
+        let Some(u) = unit else { continue };
         if units.iter().any(|x| x.name == u) {
             continue;
         }
         let (name, e) = UNITS
             .iter()
             .find(|(n, _)| *n == u)
-            .ok_or_else(|| format!("unit '{u}' of '{}' has no UnitDefinition", v.name))?;
+            .ok_or_else(|| format!("unit '{u}' of '{name}' has no UnitDefinition"))?;
         units.push(Unit {
             name,
             base_unit: BaseUnit {
@@ -353,16 +421,67 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
                 .collect(),
         });
     }
-    for v in vars {
-        if let (Some(u), Some(d)) = (v.unit, v.display_unit) {
+    for &(name, unit, display) in &rows {
+        if let (Some(u), Some(d)) = (unit, display) {
             if !DISPLAY_UNITS.iter().any(|(b, n, _)| *b == u && *n == d) {
                 return Err(format!(
-                    "display unit '{d}' of '{}' is not declared for '{u}'",
-                    v.name
+                    "display unit '{d}' of '{name}' is not declared for '{u}'"
                 ));
             }
         }
     }
+    Ok(UnitDefinitions { units })
+}
+
+/// `<LogCategories>`: the logger's categories and `logAll`.
+pub(crate) fn log_categories() -> LogCategories {
+    LogCategories {
+        categories: CATEGORIES
+            .iter()
+            .chain([&LOG_ALL])
+            .map(|(n, d)| LogCategory {
+                name: n,
+                description: d,
+            })
+            .collect(),
+    }
+}
+
+impl DefaultExperiment {
+    pub(crate) fn of(info: &crate::model::ModelInfo) -> Self {
+        DefaultExperiment {
+            start_time: info.default_experiment[0],
+            stop_time: info.default_experiment[1],
+            tolerance: info.default_experiment[2],
+            step_size: info.default_experiment[3],
+        }
+    }
+}
+
+/// The XML text of a model description (declaration, two-space indentation).
+pub(crate) fn to_xml(md: &impl Serialize) -> Result<String, String> {
+    let mut body = String::new();
+    // Named here: a document with flattened attributes serializes as a map.
+    let mut ser = quick_xml::se::Serializer::with_root(&mut body, Some("fmiModelDescription"))
+        .map_err(|e| format!("XML serialisation failed: {e}"))?;
+    ser.indent(' ', 2);
+    md.serialize(ser)
+        .map_err(|e| format!("XML serialisation failed: {e}"))?;
+    Ok(format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"
+    ))
+}
+
+/// The gear's complete `modelDescription.xml` text.
+pub fn model_description_xml() -> Result<String, String> {
+    model_description_xml_of::<Gear>()
+}
+
+/// The complete `modelDescription.xml` text of model `M`.
+pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
+    let info = M::info();
+    let vars = M::variables();
+    let unit_definitions = unit_definitions(vars.iter().map(|v| (v.name, v.unit, v.display_unit)))?;
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
     for (i, v) in vars.iter().enumerate() {
@@ -379,16 +498,16 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
             }
         }
     }
-    let md = ModelDescription {
+    let md = Document {
         fmi_version: "2.0",
         model_name: info.identifier,
-        guid: M::guid().to_string(),
-        description: M::description(),
-        version: env!("CARGO_PKG_VERSION"),
-        generation_tool: format!("nose-gear-shimmy {}", env!("CARGO_PKG_VERSION")),
-        generation_date_and_time: GENERATION_DATE_AND_TIME,
-        variable_naming_convention: "flat",
-        number_of_event_indicators: 0,
+        id: Guid {
+            guid: M::guid().to_string(),
+        },
+        header: Header::of::<M>(),
+        tail: EventIndicators {
+            number_of_event_indicators: 0,
+        },
         co_simulation: CoSimulation {
             model_identifier: info.identifier,
             needs_execution_tool: false,
@@ -402,23 +521,9 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
             can_serialize_fmu_state: true,
             provides_directional_derivative: false,
         },
-        unit_definitions: UnitDefinitions { units },
-        log_categories: LogCategories {
-            categories: CATEGORIES
-                .iter()
-                .chain([&LOG_ALL])
-                .map(|(n, d)| LogCategory {
-                    name: n,
-                    description: d,
-                })
-                .collect(),
-        },
-        default_experiment: DefaultExperiment {
-            start_time: info.default_experiment[0],
-            stop_time: info.default_experiment[1],
-            tolerance: info.default_experiment[2],
-            step_size: info.default_experiment[3],
-        },
+        unit_definitions,
+        log_categories: log_categories(),
+        default_experiment: DefaultExperiment::of(&info),
         model_variables: ModelVariables {
             variables: vars.iter().map(scalar_variable).collect(),
         },
@@ -429,12 +534,5 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
             },
         },
     };
-    let mut body = String::new();
-    let mut ser = quick_xml::se::Serializer::new(&mut body);
-    ser.indent(' ', 2);
-    md.serialize(ser)
-        .map_err(|e| format!("XML serialisation failed: {e}"))?;
-    Ok(format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"
-    ))
+    to_xml(&md)
 }

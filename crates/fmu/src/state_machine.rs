@@ -1,5 +1,6 @@
-//! The FMI 2.0 Co-Simulation state machine as a table: for each call, the set of states
-//! in which it is allowed.
+//! The Co-Simulation state machines of FMI 2.0 and FMI 3.0 as tables: for each call, the
+//! set of states in which it is allowed. The states and calls are shared; only the
+//! tables differ ([`Api`] selects one).
 
 /// States of an instance. `StepInProgress` is never entered: steps are synchronous.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,6 +34,33 @@ impl FmuState {
 
     const fn bit(self) -> u16 {
         1 << (self as u8)
+    }
+}
+
+/// The standard an instance was created through: it selects the state-machine table,
+/// the function names in messages and the FMU-state tag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Api {
+    Fmi2,
+    Fmi3,
+}
+
+impl Api {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Api::Fmi2 => "FMI 2.0",
+            Api::Fmi3 => "FMI 3.0",
+        }
+    }
+
+    /// How the standard names a state in messages (FMI 3.0 calls StepComplete "Step
+    /// Mode"; this FMU's StepFailed is where a step that could not be completed leaves
+    /// an instance in either standard).
+    pub fn state_name(self, s: FmuState) -> String {
+        match (self, s) {
+            (Api::Fmi3, FmuState::StepComplete) => "StepMode".into(),
+            _ => format!("{s:?}"),
+        }
     }
 }
 
@@ -136,22 +164,95 @@ const TABLE: &[(Call, u16)] = &[
     ),
 ];
 
-/// Whether `call` is allowed in `state`.
+/// How many calls the state machine distinguishes.
+const CALLS: usize = Call::GetStatus as usize + 1;
+
+/// `base` with the rows of `changes` replaced.
+const fn with_changes(base: &[(Call, u16)], changes: &[(Call, u16)]) -> [(Call, u16); CALLS] {
+    let mut table = [(Call::SetDebugLogging, 0u16); CALLS];
+    let mut i = 0;
+    while i < CALLS && i < base.len() {
+        table[i] = base[i];
+        i += 1;
+    }
+    let mut j = 0;
+    while j < changes.len() {
+        table[changes[j].0 as usize] = changes[j];
+        j += 1;
+    }
+    table
+}
+
+/// The FMI 3.0 Co-Simulation table (FMI 3.0, sections 3.2 and 4.2, for an FMU without
+/// Event Mode, clocks or structural parameters; the masks follow the Reference FMUs'),
+/// written as its differences from FMI 2.0's: StepComplete is Step Mode; StepFailed is
+/// where a step that could not be completed leaves the instance (the Reference FMUs'
+/// StepDiscarded). `fmi3EnterInitializationMode` takes FMI 2.0's `fmi2SetupExperiment`
+/// arguments, so SetupExperiment is never allowed; start values may be read in
+/// Instantiated; there are no status getters and no StepCanceled; input derivatives
+/// are variables (set like inputs, as FMI 2.0 allows SetRealInputDerivatives).
+const TABLE3: [(Call, u16); CALLS] = with_changes(
+    TABLE,
+    &[
+        (Call::SetupExperiment, 0),
+        (Call::Terminate, mask(&[StepComplete, StepFailed])),
+        (
+            Call::GetValues,
+            mask(&[
+                Instantiated,
+                InitializationMode,
+                StepComplete,
+                StepFailed,
+                Terminated,
+                Error,
+            ]),
+        ),
+        (
+            Call::GetRealOutputDerivatives,
+            mask(&[StepComplete, StepFailed, Terminated]),
+        ),
+        (
+            Call::GetDirectionalDerivative,
+            mask(&[InitializationMode, StepComplete, StepFailed, Terminated]),
+        ),
+        (Call::GetStatus, 0),
+    ],
+);
+
+fn table(api: Api) -> &'static [(Call, u16)] {
+    match api {
+        Api::Fmi2 => TABLE,
+        Api::Fmi3 => &TABLE3,
+    }
+}
+
+/// Whether `call` is allowed in `state` (FMI 2.0).
 #[inline]
 pub fn allowed(call: Call, state: FmuState) -> bool {
-    // Every get, set and step asks this: the table lists the calls in declaration order
-    // (a test checks it), so it is indexed, not searched.
-    TABLE
+    allowed_in(Api::Fmi2, call, state)
+}
+
+/// Whether `call` is allowed in `state` by the state machine of `api`.
+#[inline]
+pub fn allowed_in(api: Api, call: Call, state: FmuState) -> bool {
+    // Every get, set and step asks this: the tables list the calls in declaration order
+    // (a test checks it), so they are indexed, not searched.
+    table(api)
         .get(call as usize)
         .is_some_and(|(c, m)| *c == call && m & state.bit() != 0)
 }
 
-/// The states `call` is allowed in (for messages).
+/// The states `call` is allowed in (FMI 2.0; for messages).
 pub fn allowed_states(call: Call) -> Vec<FmuState> {
+    allowed_states_in(Api::Fmi2, call)
+}
+
+/// The states `call` is allowed in by the state machine of `api`.
+pub fn allowed_states_in(api: Api, call: Call) -> Vec<FmuState> {
     FmuState::ALL
         .iter()
         .copied()
-        .filter(|s| allowed(call, *s))
+        .filter(|s| allowed_in(api, call, *s))
         .collect()
 }
 
@@ -161,10 +262,29 @@ mod tests {
 
     #[test]
     fn the_table_lists_every_call_in_declaration_order() {
-        for (i, (call, _)) in TABLE.iter().enumerate() {
-            assert_eq!(*call as usize, i, "{call:?}");
+        for table in [TABLE, &TABLE3[..]] {
+            for (i, (call, _)) in table.iter().enumerate() {
+                assert_eq!(*call as usize, i, "{call:?}");
+            }
+            assert_eq!(table.len(), Call::GetStatus as usize + 1);
         }
-        assert_eq!(TABLE.len(), Call::GetStatus as usize + 1);
+    }
+
+    #[test]
+    fn key_rules_of_fmi3() {
+        let a = |c, s| allowed_in(Api::Fmi3, c, s);
+        assert!(a(Call::EnterInitializationMode, Instantiated));
+        assert!(!a(Call::SetupExperiment, Instantiated));
+        assert!(a(Call::GetValues, Instantiated));
+        assert!(!a(Call::GetValues, Fatal));
+        assert!(a(Call::DoStep, StepComplete));
+        assert!(!a(Call::DoStep, StepFailed));
+        assert!(a(Call::Terminate, StepFailed));
+        assert!(!a(Call::Terminate, Instantiated));
+        assert!(!a(Call::GetStatus, StepComplete));
+        assert!(a(Call::FreeInstance, Fatal));
+        assert_eq!(Api::Fmi3.state_name(StepComplete), "StepMode");
+        assert_eq!(Api::Fmi2.state_name(StepComplete), "StepComplete");
     }
 
     #[test]
