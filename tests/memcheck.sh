@@ -10,6 +10,9 @@
 #     cycles: statics the library never frees would show as definite leaks.
 #  3. Rust test binaries: the fuzz harness (MEMCHECK_FUZZ_ITERATIONS sequences, default
 #     40), the regression tests and the 8-thread concurrency test (shortened).
+#  3b. FMI 3.0: the C master on FMPy's official fmi3Functions.h (tests/c/master3.c) on
+#     the FMI 3.0 FMU's own x86_64-linux binary, every tyre model; the FMI 3.0 fuzz
+#     harness (MEMCHECK_FMI3_FUZZ_ITERATIONS sequences, default 40) and API tests.
 #  4. FMPy: python loads the packaged FMU (simulate_fmu with both tyre models, FMU
 #     state round trip), MEMCHECK_FMPY_RUNS times (default 1). Python's own reports are
 #     suppressed with (a) suppressions generated on this machine from a baseline run of
@@ -25,6 +28,7 @@ CYCLES=${MEMCHECK_CYCLES:-1000}
 RELOADS=${MEMCHECK_RELOADS:-20}
 FUZZ_ITERATIONS_MC=${MEMCHECK_FUZZ_ITERATIONS:-40}
 FMPY_RUNS=${MEMCHECK_FMPY_RUNS:-1}
+FMI3_FUZZ_ITERATIONS_MC=${MEMCHECK_FMI3_FUZZ_ITERATIONS:-40}
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 
@@ -42,7 +46,12 @@ fi
 FMU=${MEMCHECK_FMU:-fmu/NoseGearShimmy.fmu}
 step "build (release): test binaries; the FMU if $FMU is missing"
 cargo build --release --quiet
-[ -f "$FMU" ] || cargo run --release --quiet -- fmu --out "$FMU" >/dev/null
+FMU3=${MEMCHECK_FMU3:-${FMU%.fmu}-fmi3.fmu}
+if [ ! -f "$FMU" ]; then
+    cargo run --release --quiet -- fmu --out "$FMU" --out3 "$FMU3" >/dev/null
+elif [ ! -f "$FMU3" ]; then # an FMU packaged before the FMI 3.0 one existed: keep it
+    cargo run --release --quiet -- fmu --out "$WORK/unused.fmu" --out3 "$FMU3" >/dev/null
+fi
 mapfile -t TESTS < <(cargo test --release --workspace --no-run --message-format=json 2>/dev/null |
     grep -o '"executable":"[^"]*"' | cut -d'"' -f4)
 exe() { printf '%s\n' "${TESTS[@]}" | grep "/$1-" | head -1; }
@@ -70,6 +79,20 @@ step "regression tests"
 
 step "concurrency: 8 threads (shortened)"
 CONCURRENCY_CASES=8 CONCURRENCY_SECONDS=1 "${VG[@]}" "$(exe concurrency)" -q
+
+step "FMI 3.0: C master on fmi3Functions.h, every tyre model"
+.venv/bin/python -m zipfile -e "$FMU3" "$WORK/fmu3"
+LIB3="$WORK/fmu3/binaries/x86_64-linux/NoseGearShimmy.so"
+TOKEN=$(.venv/bin/python -c 'import sys, zipfile, re; print(re.search(r"instantiationToken=\"([^\"]*)\"", zipfile.ZipFile(sys.argv[1]).read("modelDescription.xml").decode()).group(1))' "$FMU3")
+"$CC" -std=c99 -D_POSIX_C_SOURCE=200809L -O1 -g -Wall -Wextra -Werror -I "$HEADERS" \
+    tests/c/master3.c -o "$WORK/master3" -ldl -lm
+for tyre in 1 2 3; do
+    "${VG[@]}" "$WORK/master3" "$LIB3" "$TOKEN" "$tyre" 30 0.5 0.001 >/dev/null
+done
+
+step "FMI 3.0: fuzz harness ($FMI3_FUZZ_ITERATIONS_MC sequences) and API tests"
+FMI3_FUZZ_ITERATIONS=$FMI3_FUZZ_ITERATIONS_MC "${VG[@]}" "$(exe fmi3_fuzz)" --test-threads=1 -q
+"${VG[@]}" "$(exe fmi3_api)" --test-threads=1 -q
 
 step "FMPy: simulate_fmu x2 tyre models + state round trip, $FMPY_RUNS run(s)"
 PYTHONMALLOC=malloc valgrind --tool=memcheck --leak-check=full \

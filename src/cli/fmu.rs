@@ -1,8 +1,9 @@
-//! `shimmy fmu`: package fmu/NoseGearShimmy.fmu and show it working.
+//! `shimmy fmu`: package fmu/NoseGearShimmy.fmu (FMI 2.0) and
+//! fmu/NoseGearShimmy-fmi3.fmu (FMI 3.0, the same binaries) and show them working.
 
 use super::{CliError, CliResult};
 use clap::Args;
-use nose_gear_shimmy::fmi::api::EXPORTED;
+use nose_gear_shimmy::fmi::api::{EXPORTED, EXPORTED3};
 use nose_gear_shimmy::fmi::MODEL_IDENTIFIER;
 use nose_gear_shimmy::packaging;
 use nose_gear_shimmy::packaging::library::GlibcVersion;
@@ -14,9 +15,13 @@ const FMU_LIBRARY: &str = "shimmy_fmu";
 
 #[derive(Args)]
 pub struct FmuArgs {
-    /// Where to write the FMU.
+    /// Where to write the FMI 2.0 FMU.
     #[arg(long, default_value = "fmu/NoseGearShimmy.fmu")]
     out: PathBuf,
+    /// Where to write the FMI 3.0 FMU (default: next to --out, named
+    /// STEM-fmi3.fmu for --out STEM.fmu).
+    #[arg(long)]
+    out3: Option<PathBuf>,
     /// An already-built library for a platform, e.g. --binary win64=NoseGearShimmy.dll
     /// (repeatable; linux64 defaults to the library built with this executable).
     #[arg(long = "binary", value_name = "PLATFORM=PATH")]
@@ -107,6 +112,37 @@ fn host_platform() -> Option<&'static str> {
     }
 }
 
+/// The FMI 3.0 FMU's path: `--out3`, or `<stem>-fmi3.fmu` next to `--out`.
+fn fmi3_path(args: &FmuArgs) -> PathBuf {
+    args.out3.clone().unwrap_or_else(|| {
+        let stem = args
+            .out
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| MODEL_IDENTIFIER.to_string());
+        args.out.with_file_name(format!("{stem}-fmi3.fmu"))
+    })
+}
+
+/// Prints the entries of a written archive, with what each binary needs.
+fn list(
+    path: &Path,
+    standard: packaging::Standard,
+    libraries: &[packaging::library::LibraryInfo],
+) -> CliResult {
+    println!("wrote {}", path.display());
+    for name in packaging::entry_names(path).map_err(|e| CliError::Failed(e.to_string()))? {
+        let library = libraries
+            .iter()
+            .find(|l| packaging::binary_entry_for(standard, l.platform).is_ok_and(|e| e == name));
+        match library {
+            Some(l) => println!("  {name}: {}", packaging::requirement(l)),
+            None => println!("  {name}"),
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: &FmuArgs) -> CliResult {
     let mut binaries: Vec<(String, PathBuf)> = Vec::new();
     for b in &args.binary {
@@ -119,7 +155,8 @@ pub fn run(args: &FmuArgs) -> CliResult {
         // Refused before anything is built or written.
         let bytes = std::fs::read(path)
             .map_err(|e| CliError::Failed(format!("cannot read {path}: {e}")))?;
-        packaging::library::inspect(Path::new(path), &bytes, platform, &EXPORTED)
+        let both: Vec<&str> = EXPORTED.iter().chain(EXPORTED3.iter()).copied().collect();
+        packaging::library::inspect(Path::new(path), &bytes, platform, &both)
             .map_err(|e| CliError::Failed(e.to_string()))?;
         binaries.push((platform.to_string(), PathBuf::from(path)));
     }
@@ -131,16 +168,11 @@ pub fn run(args: &FmuArgs) -> CliResult {
     }
     let libraries =
         packaging::write_fmu(&args.out, &binaries).map_err(|e| CliError::Failed(e.to_string()))?;
-    println!("wrote {}", args.out.display());
-    for name in packaging::entry_names(&args.out).map_err(|e| CliError::Failed(e.to_string()))? {
-        let library = libraries
-            .iter()
-            .find(|l| packaging::binary_entry(l.platform).is_ok_and(|e| e == name));
-        match library {
-            Some(l) => println!("  {name}: {}", packaging::requirement(l)),
-            None => println!("  {name}"),
-        }
-    }
+    list(&args.out, packaging::Standard::Fmi2, &libraries)?;
+    let out3 = fmi3_path(args);
+    let libraries3 =
+        packaging::write_fmu3(&out3, &binaries).map_err(|e| CliError::Failed(e.to_string()))?;
+    list(&out3, packaging::Standard::Fmi3, &libraries3)?;
     let portable = GlibcVersion(vec![2, 17]);
     for l in &libraries {
         if let Some(v) = l.newest_glibc.as_ref().filter(|v| **v > portable) {

@@ -1,14 +1,16 @@
-//! Packaging `NoseGearShimmy.fmu`: `modelDescription.xml`, the shared libraries under
-//! `binaries/<platform>/` (each checked by [`library`] first), and
-//! `documentation/index.html`, zipped with the `zip` crate; and a loader that opens a
-//! packaged Linux library with `dlopen` and runs it through the C API (used by
-//! `shimmy fmu` to show the FMU working).
+//! Packaging `NoseGearShimmy.fmu` (FMI 2.0) and `NoseGearShimmy-fmi3.fmu` (FMI 3.0):
+//! `modelDescription.xml`, the shared libraries under `binaries/<platform>/` (each
+//! checked by [`library`] first; the two archives carry the very same library, which
+//! exports both standards' functions), and `documentation/index.html`, zipped with the
+//! `zip` crate; and a loader that opens a packaged Linux library with `dlopen` and runs
+//! it through the C API (used by `shimmy fmu` to show the FMU working).
 
 pub mod library;
 
 use library::LibraryInfo;
 
 use shimmy_core::params::TyreKind;
+use shimmy_fmu::api::{EXPORTED, EXPORTED3};
 use shimmy_fmu::model_description::model_description_xml;
 use shimmy_fmu::variables::{Causality, VarType};
 use shimmy_fmu::MODEL_IDENTIFIER;
@@ -105,6 +107,50 @@ pub fn binary_entry(platform: &str) -> Result<String, PackagingError> {
     Ok(format!("binaries/{platform}/{MODEL_IDENTIFIER}.{ext}"))
 }
 
+/// The standard of an archive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Standard {
+    Fmi2,
+    Fmi3,
+}
+
+/// FMI 3.0's platform names (`binaries/<architecture>-<system>/`, FMI 3.0 section 2.5.1.1)
+/// for FMI 2.0's, which `--binary PLATFORM=PATH` takes for both archives.
+pub const FMI3_PLATFORMS: &[(&str, &str)] = &[
+    ("linux64", "x86_64-linux"),
+    ("linux32", "x86-linux"),
+    ("win64", "x86_64-windows"),
+    ("win32", "x86-windows"),
+    ("darwin64", "x86_64-darwin"),
+];
+
+/// The zip entry name of the library for `platform` (an FMI 2.0 platform name) in an
+/// archive of `standard`.
+pub fn binary_entry_for(standard: Standard, platform: &str) -> Result<String, PackagingError> {
+    let entry = binary_entry(platform)?;
+    match standard {
+        Standard::Fmi2 => Ok(entry),
+        Standard::Fmi3 => {
+            let fmi3 = FMI3_PLATFORMS
+                .iter()
+                .find(|(p, _)| *p == platform)
+                .map(|(_, p3)| *p3)
+                .ok_or_else(|| {
+                    PackagingError::Request(format!("platform '{platform}' has no FMI 3.0 name"))
+                })?;
+            Ok(entry.replacen(platform, fmi3, 1))
+        }
+    }
+}
+
+/// The FMI functions a library must export to be packaged in an archive of `standard`.
+pub fn required_exports(standard: Standard) -> &'static [&'static str] {
+    match standard {
+        Standard::Fmi2 => &EXPORTED,
+        Standard::Fmi3 => &EXPORTED3,
+    }
+}
+
 /// Zip entry names must be relative, forward-slashed and not hidden.
 pub fn check_entry_name(name: &str) -> Result<(), PackagingError> {
     if name.starts_with('/') || name.starts_with('.') || name.contains('\\') || name.is_empty() {
@@ -122,30 +168,52 @@ pub fn write_fmu(
     out: &Path,
     binaries: &[(String, PathBuf)],
 ) -> Result<Vec<LibraryInfo>, PackagingError> {
+    write_archive(Standard::Fmi2, out, binaries)
+}
+
+/// Writes the FMI 3.0 FMU to `out`, as [`write_fmu`] the FMI 2.0 one: the same
+/// binaries (given with FMI 2.0 platform names, stored under FMI 3.0's), each checked
+/// to export every FMI 3.0 function.
+pub fn write_fmu3(
+    out: &Path,
+    binaries: &[(String, PathBuf)],
+) -> Result<Vec<LibraryInfo>, PackagingError> {
+    write_archive(Standard::Fmi3, out, binaries)
+}
+
+fn write_archive(
+    standard: Standard,
+    out: &Path,
+    binaries: &[(String, PathBuf)],
+) -> Result<Vec<LibraryInfo>, PackagingError> {
     if binaries.is_empty() {
         return Err(PackagingError::Request("no binary to package".into()));
     }
     let mut libraries: Vec<(String, Vec<u8>)> = Vec::new();
     let mut infos = Vec::new();
     for (platform, path) in binaries {
-        let name = binary_entry(platform)?;
+        let name = binary_entry_for(standard, platform)?;
         if libraries.iter().any(|(n, _)| *n == name) {
             return Err(PackagingError::Request(format!(
                 "platform '{platform}' given twice"
             )));
         }
         let bytes = std::fs::read(path).map_err(io_error("read", path))?;
-        let info = library::inspect(path, &bytes, platform, &shimmy_fmu::api::EXPORTED)
+        let info = library::inspect(path, &bytes, platform, required_exports(standard))
             .map_err(PackagingError::Library)?;
         infos.push(info);
         libraries.push((name, bytes));
     }
-    let xml = model_description_xml().map_err(PackagingError::ModelDescription)?;
+    let xml = match standard {
+        Standard::Fmi2 => model_description_xml(),
+        Standard::Fmi3 => shimmy_fmu::fmi3::model_description::model_description_xml(),
+    }
+    .map_err(PackagingError::ModelDescription)?;
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes()),
         (
             "documentation/index.html".into(),
-            documentation_html(&infos).into_bytes(),
+            documentation_html_for(standard, &infos).into_bytes(),
         ),
     ];
     entries.extend(libraries);
@@ -229,10 +297,10 @@ pub fn requirement(info: &LibraryInfo) -> String {
     }
 }
 
-fn platforms_html(platforms: &[LibraryInfo]) -> String {
+fn platforms_html(standard: Standard, platforms: &[LibraryInfo]) -> String {
     let mut rows = String::new();
     for info in platforms {
-        let entry = binary_entry(info.platform).unwrap_or_default();
+        let entry = binary_entry_for(standard, info.platform).unwrap_or_default();
         let tested = match info.platform {
             "linux64" => "run by the project's tests: FMPy, a C master, valgrind memcheck",
             "win64" => "run by the project's tests under Wine 8.0 (a C master through LoadLibrary), not on a Windows machine",
@@ -267,9 +335,64 @@ fn tyres_html() -> String {
     paragraphs.join("\n")
 }
 
-/// `documentation/index.html`, generated from the same variable table; `platforms` are
-/// the binaries the FMU carries, as [`library::inspect`] read them.
+/// `documentation/index.html` of the FMI 2.0 FMU, generated from the same variable
+/// table; `platforms` are the binaries the FMU carries, as [`library::inspect`] read them.
 pub fn documentation_html(platforms: &[LibraryInfo]) -> String {
+    documentation_html_for(Standard::Fmi2, platforms)
+}
+
+/// What the FMI 3.0 FMU's page adds: how its functions and variables differ.
+fn fmi3_html() -> String {
+    use shimmy_fmu::fmi3::instance::{derivative_name, derivatives, time_vr};
+    use shimmy_fmu::gear::Gear;
+    let derivative_rows: Vec<String> = derivatives::<Gear>()
+        .map(|(v, vr)| {
+            format!(
+                "<code>{}</code> (vr {vr}, the derivative of <code>{}</code>, vr {})",
+                html_escape(&derivative_name(v)),
+                html_escape(v.name),
+                v.vr
+            )
+        })
+        .collect();
+    format!(
+        r#"<h2>FMI 3.0</h2>
+<p>This is the FMI 3.0 Co-Simulation FMU of the same model, built from the same library as the FMI 2.0 FMU
+(<code>NoseGearShimmy.fmu</code>), which exports the <code>fmi2*</code> and the <code>fmi3*</code> functions side by side:
+for the same communication grid, inputs and parameters its outputs equal the FMI 2.0 FMU's to the last bit. Every variable
+below has the same name, value reference, unit, display unit, range, causality and variability as in FMI 2.0; FMI 3.0
+adds the independent variable <code>time</code> (vr {time}) and, because FMI 3.0 Co-Simulation has no
+<code>fmi3SetInputDerivatives</code>, an input for the first derivative of each input: {derivatives}. Setting one with
+<code>fmi3SetFloat64</code> does what <code>fmi2SetRealInputDerivatives</code> (order 1) does in FMI 2.0. Below, the FMI 2.0
+names stand for their FMI 3.0 counterparts: <code>fmi2SetupExperiment</code> and <code>fmi2EnterInitializationMode</code> are
+<code>fmi3EnterInitializationMode</code>; <code>fmi2GetReal</code>/<code>fmi2SetReal</code> are
+<code>fmi3GetFloat64</code>/<code>fmi3SetFloat64</code>, <code>fmi2GetInteger</code>/<code>fmi2SetInteger</code>
+<code>fmi3GetInt32</code>/<code>fmi3SetInt32</code>; <code>fmi2GetRealOutputDerivatives</code> is
+<code>fmi3GetOutputDerivatives</code>.</p>
+<ul>
+<li><code>fmi3DoStep</code> never asks for event handling and never returns early (<code>eventHandlingNeeded</code> and
+<code>earlyReturn</code> are always false); it returns <code>lastSuccessfulTime</code>. A step the integrator cannot complete
+(the work budget) returns <code>fmi3Error</code> (FMI 3.0's <code>fmi3Discard</code> would promise the state before the call;
+the instance is at its last accepted point instead) with <code>terminateSimulation = true</code> and
+<code>lastSuccessfulTime</code> at that point: restore an FMU state saved before the step to retry with shorter steps.</li>
+<li>Not provided, each function present and answering <code>fmi3Error</code> with a logged reason (NULL from
+<code>fmi3InstantiateModelExchange</code> and <code>fmi3InstantiateScheduledExecution</code>): Model Exchange, Scheduled
+Execution, Event Mode (<code>hasEventMode = false</code>: instantiate with <code>eventModeUsed = false</code>), clocks,
+Configuration Mode (there are no structural parameters), intermediate update, directional and adjoint derivatives,
+run-time variable dependencies (they are in ModelStructure).</li>
+<li>FMU states of FMI 3.0 instances carry their own version tag: an FMI 2.0 instance refuses them and an FMI 3.0 instance
+refuses FMI 2.0 states, each with a message saying so.</li>
+<li>Logging: the same categories; <code>fmi3SetDebugLogging(true, n, names)</code> switches the named categories on and
+leaves the others (FMI 3.0's rule); messages escape <code>#</code> as <code>##</code>.</li>
+</ul>
+"#,
+        time = time_vr::<Gear>(),
+        derivatives = derivative_rows.join(", "),
+    )
+}
+
+/// `documentation/index.html` of the archive of `standard`.
+pub fn documentation_html_for(standard: Standard, platforms: &[LibraryInfo]) -> String {
     let mut rows = String::new();
     for v in shimmy_fmu::gear::all() {
         let start = match (v.start, v.var_type) {
@@ -309,9 +432,9 @@ pub fn documentation_html(platforms: &[LibraryInfo]) -> String {
 <html lang="en"><head><meta charset="utf-8"><title>{id} FMU</title>
 <style>body{{font-family:sans-serif;max-width:70em;margin:auto}} table{{border-collapse:collapse}} td,th{{border:1px solid #999;padding:2px 6px;font-size:90%}} pre{{background:#f4f4f4;padding:8px}}</style>
 </head><body>
-<h1>{id}: aircraft nose-landing-gear shimmy (FMI 2.0 Co-Simulation)</h1>
-<p>GUID <code>{guid}</code>. Inputs: forward speed <code>V</code> and vertical load <code>Fz</code>. Outputs: {outs}.</p>
-
+<h1>{id}: aircraft nose-landing-gear shimmy ({standard} Co-Simulation)</h1>
+<p>{guid_name} <code>{guid}</code>. Inputs: forward speed <code>V</code> and vertical load <code>Fz</code>. Outputs: {outs}.</p>
+{fmi3}
 <h2>Platforms</h2>
 {platforms}
 
@@ -393,7 +516,22 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
 </body></html>
 "#,
         id = MODEL_IDENTIFIER,
-        guid = shimmy_fmu::guid(),
+        standard = match standard {
+            Standard::Fmi2 => "FMI 2.0",
+            Standard::Fmi3 => "FMI 3.0",
+        },
+        guid_name = match standard {
+            Standard::Fmi2 => "GUID",
+            Standard::Fmi3 => "instantiationToken",
+        },
+        guid = match standard {
+            Standard::Fmi2 => shimmy_fmu::guid().to_string(),
+            Standard::Fmi3 => shimmy_fmu::glue3::instantiation_token::<shimmy_fmu::gear::Gear>(),
+        },
+        fmi3 = match standard {
+            Standard::Fmi2 => String::new(),
+            Standard::Fmi3 => fmi3_html(),
+        },
         budget_min = shimmy_fmu::gear::DOSTEP_MIN_EVALUATIONS,
         budget_rate = shimmy_fmu::gear::DOSTEP_EVALUATIONS_PER_SECOND,
         outs = outputs
@@ -402,7 +540,7 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
             .collect::<Vec<_>>()
             .join(", "),
         rows = rows,
-        platforms = platforms_html(platforms),
+        platforms = platforms_html(standard, platforms),
         tyres = tyres_html(),
     )
 }

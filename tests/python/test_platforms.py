@@ -1,7 +1,7 @@
 """Each platform the FMU carries, checked and run.
 
 linux64 must load with glibc 2.17 and give the native build's results to the last bit;
-win64 must be a PE32+ x86-64 DLL that exports exactly the 34 FMI functions, imports only
+win64 must be a PE32+ x86-64 DLL that exports exactly the 34 FMI 2.0 and 75 FMI 3.0 functions, imports only
 DLLs that ship with Windows, and, loaded by the same C master through LoadLibrary under
 Wine, give the linux64 results to the last bit. The headers are read with binutils'
 objdump, independently of the project's own reading of them (src/packaging/library.rs).
@@ -16,11 +16,13 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import ROOT, build_c_master, parse_master, TYRE_CODES
+from conftest import ROOT, build_c_master, fmpy_headers, parse_master, TYRE_CODES
 from test_binary import FMI2_CS_FUNCTIONS
 
 MAX_GLIBC = (2, 17)
-MAX_BYTES = 1.5e6
+# One library carries both APIs (FMI 2.0 and 3.0, 1.56 MB for win64); a plotting or CLI
+# crate linked in by mistake would add several MB.
+MAX_BYTES = 2.0e6
 # DLLs that are part of Windows itself (system32); nothing of a compiler's runtime
 # (libgcc_s_seh-1, libwinpthread-1, libstdc++-6) or of a redistributable MSVC runtime
 # (msvcr120, msvcp140, vcruntime140).
@@ -131,9 +133,18 @@ def test_win64_is_a_pe32plus_x86_64_dll(dll_path):
     assert "DLL" in characteristics
 
 
-def test_win64_exports_exactly_the_34_functions(dll_path):
+def fmi3_functions():
+    """Every function FMPy's fmi3Functions.h names (the standard's list): its macros
+    `#define fmi3X fmi3FullName(fmi3X)`."""
+    with open(os.path.join(fmpy_headers(), "fmi3Functions.h")) as f:
+        return sorted(set(re.findall(r"#define (fmi3\w+)\s+fmi3FullName\(", f.read())))
+
+
+def test_win64_exports_exactly_the_fmi2_and_fmi3_functions(dll_path):
     exports = pe_exports(dll_path)
-    assert sorted(exports) == sorted(FMI2_CS_FUNCTIONS)
+    fmi3 = fmi3_functions()
+    assert len(fmi3) == 75
+    assert sorted(exports) == sorted(FMI2_CS_FUNCTIONS + fmi3)
 
 
 def test_win64_imports_only_windows_system_dlls(dll_path):
