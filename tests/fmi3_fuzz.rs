@@ -611,8 +611,12 @@ fn random_call_sequences_follow_the_fmi3_state_machine() {
          Terminated: {:?}",
         r.calls, r.steps, r.failed_steps, r.in_state
     );
-    assert!(
-        r.steps > 0 && r.in_state.iter().all(|&n| n > 0),
-        "the sequences reach every state"
-    );
+    // A run of the default length reaches every state (a failed step takes a few
+    // hundred sequences); a shortened one, as under valgrind, need not.
+    if iterations >= 300 {
+        assert!(
+            r.steps > 0 && r.in_state.iter().all(|&n| n > 0),
+            "the sequences reach every state"
+        );
+    }
 }
