@@ -23,6 +23,10 @@ use std::process::Command;
 
 const LOAD: f64 = 9000.0;
 
+#[path = "support/routh_hurwitz.rs"]
+mod routh_hurwitz;
+use routh_hurwitz::routh_hurwitz_hopf;
+
 fn magic_formula() -> TyreKind {
     TyreKind::from_cli_name("magic-formula").expect("the Magic Formula is registered")
 }
@@ -80,43 +84,6 @@ fn parameter_sets() -> Vec<(&'static str, Vec<(&'static str, f64)>)> {
 // 1. Onset
 // ---------------------------------------------------------------------------------------
 
-/// Hopf speed and frequency of the gear linearised about straight running, from the
-/// Routh–Hurwitz condition of its cubic characteristic polynomial, written out by hand
-/// from the equations of MODEL.md with the tyre slopes ∂F_y/∂α = c_Fα F_z and
-/// ∂M_z/∂α = c_Mα F_z (the Magic Formula's slopes at α = 0 by its choice of B):
-///
-/// ψ̈ = −kψ − dψ̇ + g y₁,  ẏ₁ = Vψ + (e − a)ψ̇ − h y₁ with d = (c + κa²c_FαF_z/V)/I_z,
-/// h = V/σ, k = b₁/I_z, g = (c_Mα − e c_Fα)F_z/(σ I_z), so
-/// λ³ + (d + h)λ² + (dh + k − g(e − a))λ + (kh − gV) = 0; Hopf where a₂a₁ = a₀, ω² = a₁.
-fn routh_hurwitz_hopf(p: &Parameters) -> (f64, f64) {
-    let coefficients = |v: f64| {
-        let d = (p.c + p.kappa * p.a * p.a * p.c_f_alpha * LOAD / v.max(p.v_min)) / p.iz;
-        let h = v / p.sigma;
-        let k = p.b1 / p.iz;
-        let g = (p.c_m_alpha - p.e * p.c_f_alpha) * LOAD / (p.sigma * p.iz);
-        (d + h, d * h + k - g * (p.e - p.a), k * h - g * v)
-    };
-    let margin = |v: f64| {
-        let (a2, a1, a0) = coefficients(v);
-        a2 * a1 - a0
-    };
-    let (mut lo, mut hi) = DEFAULT_SCAN;
-    assert!(
-        margin(lo) > 0.0 && margin(hi) < 0.0,
-        "no loss of stability in the scan"
-    );
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if margin(mid) > 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let v = 0.5 * (lo + hi);
-    (v, coefficients(v).1.sqrt())
-}
-
 #[test]
 fn onset_speed_and_frequency_equal_somieskis_and_the_routh_hurwitz_closed_form() {
     for (name, sets) in parameter_sets() {
@@ -131,7 +98,7 @@ fn onset_speed_and_frequency_equal_somieskis_and_the_routh_hurwitz_closed_form()
         let h_s = onset::onset(&somieski, LOAD, DEFAULT_SCAN)
             .unwrap()
             .expect("a Somieski onset");
-        let (v_rh, w_rh) = routh_hurwitz_hopf(&mf);
+        let (v_rh, w_rh) = routh_hurwitz_hopf(&mf, LOAD);
         let dv = h_mf.speed - h_s.speed;
         let dw = h_mf.omega - h_s.omega;
         eprintln!(
@@ -570,7 +537,7 @@ fn cli_hopf_for_the_magic_formula_gives_somieskis_onset() {
     assert!((v_mf - v_s).abs() < 1e-9);
     assert!((w_mf - w_s).abs() < 1e-9 * w_s);
     // The closed form, independent of the code.
-    let (v_rh, _) = routh_hurwitz_hopf(&mf_params(&[]));
+    let (v_rh, _) = routh_hurwitz_hopf(&mf_params(&[]), LOAD);
     assert!((v_mf - v_rh).abs() < 1e-6, "{v_mf} vs {v_rh}");
     assert!(mf["criticality"].is_string());
 }

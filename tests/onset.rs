@@ -11,38 +11,9 @@ use nose_gear_shimmy::Simulation;
 
 const LOAD: f64 = 9000.0;
 
-/// Routh–Hurwitz for λ³ + a₂λ² + a₁λ + a₀ of the linear-region Somieski model,
-/// coefficients written out by hand from the equations of MODEL.md:
-/// a₂ = d + h, a₁ = dh − g(e − a) + k, a₀ = kh − gV with d = (c + κa²c_FαF_z/V)/I_z,
-/// h = V/σ, k = b₁/I_z, g = (c_Mα − e c_Fα)F_z/(σ I_z). Hopf where a₂a₁ = a₀, ω² = a₁.
-fn routh_hurwitz_hopf(p: &Parameters) -> (f64, f64) {
-    let coefficients = |v: f64| {
-        let d = (p.c + p.kappa * p.a * p.a * p.c_f_alpha * LOAD / v) / p.iz;
-        let h = v / p.sigma;
-        let k = p.b1 / p.iz;
-        let g = (p.c_m_alpha - p.e * p.c_f_alpha) * LOAD / (p.sigma * p.iz);
-        (d + h, d * h - g * (p.e - p.a) + k, k * h - g * v)
-    };
-    let margin = |v: f64| {
-        let (a2, a1, a0) = coefficients(v);
-        a2 * a1 - a0
-    };
-    let (mut lo, mut hi) = (1.0, 150.0);
-    assert!(
-        margin(lo) > 0.0 && margin(hi) < 0.0,
-        "no single Hopf point in range"
-    );
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if margin(mid) > 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let v = 0.5 * (lo + hi);
-    (v, coefficients(v).1.sqrt())
-}
+#[path = "support/routh_hurwitz.rs"]
+mod routh_hurwitz;
+use routh_hurwitz::routh_hurwitz_hopf;
 
 #[test]
 fn somieski_onset_matches_the_routh_hurwitz_closed_form() {
@@ -61,7 +32,7 @@ fn somieski_onset_matches_the_routh_hurwitz_closed_form() {
         for (k, v) in sets {
             p.set(k, v).unwrap();
         }
-        let (v_expected, w_expected) = routh_hurwitz_hopf(&p);
+        let (v_expected, w_expected) = routh_hurwitz_hopf(&p, LOAD);
         let found = onset::onset(&p, LOAD, (1.0, 150.0))
             .unwrap()
             .expect("an onset");
