@@ -135,6 +135,19 @@ pub fn eval_dense(r: &DenseCoefficients, theta: f64) -> f64 {
                 + theta * (r[3] + t1 * (r[4] + theta * (r[5] + t1 * (r[6] + theta * r[7]))))))
 }
 
+/// [`eval_dense`] regrouped in powers of u = θ(1 − θ): the same polynomial, with a chain
+/// of 8 dependent operations from θ instead of 15, for a value that every evaluation of
+/// the right-hand side waits for (the von Schlippe tyre's delayed point). It rounds
+/// differently, by a few units of the last place; u ≤ 1/4 keeps the grouping as well
+/// conditioned as the nested form.
+#[inline]
+pub fn eval_dense_short_chain(r: &DenseCoefficients, theta: f64) -> f64 {
+    let t1 = 1.0 - theta;
+    let u = theta * t1;
+    let inner = (r[2] + theta * r[3]) + u * ((r[4] + theta * r[5]) + u * (r[6] + theta * r[7]));
+    r[0] + theta * (r[1] + t1 * inner)
+}
+
 /// d/dθ of [`eval_dense`].
 #[inline]
 pub fn eval_dense_slope(r: &DenseCoefficients, theta: f64) -> f64 {
@@ -947,6 +960,34 @@ mod tests {
             let d = 1e-6;
             let fd = (eval_dense(&r, t + d) - eval_dense(&r, t - d)) / (2.0 * d);
             assert!((fd - eval_dense_slope(&r, t)).abs() < 1e-8, "θ = {t}");
+        }
+    }
+
+    #[test]
+    fn the_short_chain_form_is_the_same_polynomial() {
+        // Against the basis expansion written out term by term: r₀ + r₁θ + Σₖ rₖ θ^⌈k/2⌉
+        // (1 − θ)^⌊k/2⌋, within rounding of the terms' magnitudes.
+        let r = [0.3, -1.2, 0.7, 2.1, -0.4, 0.9, -1.7, 0.25];
+        for j in 0..=200 {
+            let theta = j as f64 / 200.0;
+            let terms: Vec<f64> = (0..DENSE_TERMS)
+                .map(|k| {
+                    let (a, b) = if k < 2 {
+                        (k, 0)
+                    } else {
+                        (k.div_ceil(2), k / 2)
+                    };
+                    r[k] * theta.powi(a as i32) * (1.0 - theta).powi(b as i32)
+                })
+                .collect();
+            let expected: f64 = terms.iter().sum();
+            let scale: f64 = terms.iter().map(|t| t.abs()).sum();
+            for value in [eval_dense_short_chain(&r, theta), eval_dense(&r, theta)] {
+                assert!(
+                    (value - expected).abs() <= 8.0 * f64::EPSILON * scale,
+                    "θ = {theta}: {value} against {expected}"
+                );
+            }
         }
     }
 

@@ -9,7 +9,8 @@
 use super::{ContactState, DelayedTerm, MomentExpansion, Regime, TyreLoads, TyreModel};
 use crate::codec::{DecodeError, Reader, Writer};
 use crate::integrator::{
-    eval_dense, eval_dense_slope, DenseCoefficients, DenseOutput, DENSE_TERMS,
+    eval_dense, eval_dense_short_chain, eval_dense_slope, DenseCoefficients, DenseOutput,
+    DENSE_TERMS,
 };
 use crate::params::{Parameters, TyreKind};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -36,9 +37,13 @@ const MERGE_FRACTION: f64 = 1e-3;
 struct Segment {
     s: DenseCoefficients,
     y: DenseCoefficients,
-    /// Distance linear in θ (constant speed over the step): θ is then found by one
-    /// division. Worked out once here rather than in every lookup.
-    straight: bool,
+    /// 1/travel when distance is linear in θ (constant speed over the step): θ is then
+    /// one multiplication. Worked out once here: a division in every lookup sat on the
+    /// critical path of every right-hand-side evaluation.
+    per_travel: Option<f64>,
+    /// Where the following segment starts (+∞ for the newest), kept here so that a
+    /// lookup confirms its segment from this one's fields alone.
+    next_start: f64,
 }
 
 impl Segment {
@@ -49,7 +54,12 @@ impl Segment {
         // not of the step's travel: below that, s(θ) cannot be told from a line.
         let rounding = 16.0 * f64::EPSILON * (s[0].abs() + s[1].abs());
         let straight = curvature <= 1e-14 * s[1].abs() + rounding;
-        Segment { s, y, straight }
+        Segment {
+            s,
+            y,
+            per_travel: (straight && s[1] > 0.0).then(|| 1.0 / s[1]),
+            next_start: f64::INFINITY,
+        }
     }
 
     fn line(s0: f64, s1: f64, y0: f64, y1: f64) -> Self {
@@ -71,23 +81,35 @@ impl Segment {
     fn end_value(&self) -> f64 {
         self.y[0] + self.y[1]
     }
+    /// Whether this is the last segment that starts at or before `target`: the one a
+    /// lookup of `target` reads.
+    fn covers(&self, target: f64) -> bool {
+        self.start() <= target && target < self.next_start
+    }
+
+    /// Y₁ at `target` ≥ start; past the end (a gap of rounding size before the next
+    /// segment, or beyond the newest) the end value.
     fn value_at(&self, target: f64) -> f64 {
-        eval_dense(&self.y, solve_theta(&self.s, self.straight, target))
+        if target >= self.end() {
+            self.end_value()
+        } else {
+            let theta = match self.per_travel {
+                Some(per_travel) => ((target - self.s[0]) * per_travel).clamp(0.0, 1.0),
+                None => solve_theta(&self.s, target),
+            };
+            eval_dense_short_chain(&self.y, theta)
+        }
     }
 }
 
 /// θ ∈ [0, 1] with s(θ) = target, for a non-decreasing step polynomial s(θ).
-fn solve_theta(s: &DenseCoefficients, straight: bool, target: f64) -> f64 {
+fn solve_theta(s: &DenseCoefficients, target: f64) -> f64 {
     let (s0, s1) = (s[0], s[0] + s[1]);
     if s1 <= s0 {
         // No travel over the segment: the latest position laid there counts.
         return 1.0;
     }
     let mut theta = ((target - s0) / (s1 - s0)).clamp(0.0, 1.0);
-    if straight {
-        // Constant speed over the step: distance is linear in time.
-        return theta;
-    }
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     let tol = 4.0 * f64::EPSILON * s1.abs().max(1.0);
     for _ in 0..60 {
@@ -187,39 +209,37 @@ impl DelayHistory {
 
     /// Y₁ at distance `target`; where several instants share a distance (the wheel
     /// stood still) the latest one is taken, as the trace keeps the last position laid.
+    #[inline]
     pub fn value_at(&self, target: f64) -> f64 {
-        let live = self.live();
         if target <= self.start {
             return self.initial;
         }
-        let Some(last) = live.last() else {
-            return self.initial;
-        };
-        if target >= last.end() {
-            return last.end_value();
-        }
-        // idx: how many live segments start at or before the target (the search's
-        // answer), found from the cursor when it is there or one segment on.
-        let starts_after = |i: usize| live.get(i).is_none_or(|seg| seg.start() > target);
+        let live = self.live();
         let hint = self.cursor.get();
-        let search = || live.partition_point(|seg| seg.start() <= target);
-        let idx = match live.get(hint) {
-            Some(seg) if seg.start() <= target => {
-                if starts_after(hint + 1) {
-                    hint + 1
-                } else if starts_after(hint + 2) {
-                    hint + 2
-                } else {
-                    search()
-                }
+        if let Some(seg) = live.get(hint) {
+            if seg.covers(target) {
+                return seg.value_at(target);
             }
-            _ => search(),
-        };
+        }
+        if let Some(seg) = live.get(hint + 1) {
+            if seg.covers(target) {
+                self.cursor.set(hint + 1);
+                return seg.value_at(target);
+            }
+        }
+        self.value_by_search(target)
+    }
+
+    /// [`Self::value_at`] when the cursor's segment and the next do not hold the target.
+    #[cold]
+    fn value_by_search(&self, target: f64) -> f64 {
+        let live = self.live();
+        // How many live segments start at or before the target.
+        let idx = live.partition_point(|seg| seg.start() <= target);
         self.cursor.set(idx.saturating_sub(1));
         match idx.checked_sub(1).and_then(|i| live.get(i)) {
-            Some(seg) if target >= seg.end() => seg.end_value(),
             Some(seg) => seg.value_at(target),
-            None => live[0].start_value(),
+            None => live.first().map_or(self.initial, Segment::start_value),
         }
     }
 
@@ -232,7 +252,12 @@ impl DelayHistory {
             Some(last) if live_len > 0 && (new.end() - last.start()) < merge_below => {
                 *last = Segment::line(last.start(), new.end(), last.start_value(), new.end_value());
             }
-            _ => self.segments.push(new),
+            _ => {
+                if let Some(last) = self.segments.last_mut() {
+                    last.next_start = new.start();
+                }
+                self.segments.push(new);
+            }
         }
         let now = self.segments.last().map_or(self.start, Segment::end);
         let keep_from = now - self.delay;
@@ -309,6 +334,9 @@ impl DelayHistory {
                 .iter()
                 .all(|g| g.s.iter().chain(g.y.iter()).all(|v| v.is_finite()));
         let ordered = segments.windows(2).all(|w| w[0].start() <= w[1].start());
+        for i in 1..segments.len() {
+            segments[i - 1].next_start = segments[i].start();
+        }
         if !all_finite || !ordered || delay <= 0.0 {
             return Err(DecodeError("inconsistent delay history".into()));
         }
