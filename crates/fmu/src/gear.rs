@@ -71,6 +71,24 @@ pub fn dostep_evaluation_budget(step: f64) -> u64 {
     ((DOSTEP_EVALUATIONS_PER_SECOND * step) as u64).max(DOSTEP_MIN_EVALUATIONS)
 }
 
+/// What a DoStep the integrator could not complete tells the importer.
+#[cold]
+#[inline(never)]
+fn step_failure(failure: StepFailure, reached: f64, step: f64, budget: u64) -> StepFailed {
+    let why = match failure {
+        StepFailure::EvaluationBudget { evaluations, .. } => format!(
+            "work budget of this DoStep exhausted: integration needed more than \
+             {budget} right-hand-side evaluations for a {step} s step (budget \
+             max({DOSTEP_MIN_EVALUATIONS}, {DOSTEP_EVALUATIONS_PER_SECOND:e} per \
+             simulated second)) and stopped at t = {reached} s after {evaluations} \
+             evaluations (stiff or extreme parameters?); the instance stays at \
+             that last accepted point"
+        ),
+        other => other.to_string(),
+    };
+    StepFailed { reached, why }
+}
+
 /// Default forward speed: above both tyre models' onset speeds, so the default experiment
 /// shows shimmy developing from the 1° initial disturbance.
 pub const DEFAULT_SPEED: f64 = 30.0;
@@ -631,21 +649,7 @@ impl FmuModel for Gear {
                 self.inputs.load = i.load_at(end);
                 Ok(())
             }
-            Err(failure) => {
-                let reached = sim.time();
-                let why = match failure {
-                    StepFailure::EvaluationBudget { evaluations, .. } => format!(
-                        "work budget of this DoStep exhausted: integration needed more than \
-                         {budget} right-hand-side evaluations for a {step} s step (budget \
-                         max({DOSTEP_MIN_EVALUATIONS}, {DOSTEP_EVALUATIONS_PER_SECOND:e} per \
-                         simulated second)) and stopped at t = {reached} s after {evaluations} \
-                         evaluations (stiff or extreme parameters?); the instance stays at \
-                         that last accepted point"
-                    ),
-                    other => other.to_string(),
-                };
-                Err(StepFailed { reached, why })
-            }
+            Err(failure) => Err(step_failure(failure, sim.time(), step, budget)),
         }
     }
 

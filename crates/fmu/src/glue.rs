@@ -65,6 +65,7 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// Runs `f` on the FMI 2.0 instance behind `c`, guarded against panics.
+#[inline(always)]
 pub(crate) unsafe fn guarded<M: FmuModel>(
     c: fmi2Component,
     function: &str,
@@ -75,6 +76,9 @@ pub(crate) unsafe fn guarded<M: FmuModel>(
 
 /// Runs `f` on the instance of `api` behind `c`, guarded against panics (anything else
 /// behind `c`, an instance of the other standard included, is refused with fmi2Error).
+/// Inlined into each exported function: one call frame between the importer and the
+/// instance, not three.
+#[inline(always)]
 pub(crate) unsafe fn guarded_in<M: FmuModel>(
     api: Api,
     c: fmi2Component,
@@ -87,16 +91,24 @@ pub(crate) unsafe fn guarded_in<M: FmuModel>(
     let ptr: *mut Instance<M> = inst;
     match catch_unwind(AssertUnwindSafe(|| f(&mut *ptr))) {
         Ok(s) => s,
-        Err(payload) => {
-            let text = panic_text(payload.as_ref());
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                let inst = &mut *ptr;
-                inst.core.state = FmuState::Fatal;
-                inst.log(fmi2Fatal, &format!("{function}: internal error: {text}"));
-            }));
-            fmi2Fatal
-        }
+        Err(payload) => report_panic(ptr, function, payload),
     }
+}
+
+#[cold]
+#[inline(never)]
+unsafe fn report_panic<M: FmuModel>(
+    ptr: *mut Instance<M>,
+    function: &str,
+    payload: Box<dyn std::any::Any + Send>,
+) -> fmi2Status {
+    let text = panic_text(payload.as_ref());
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let inst = &mut *ptr;
+        inst.core.state = FmuState::Fatal;
+        inst.log(fmi2Fatal, &format!("{function}: internal error: {text}"));
+    }));
+    fmi2Fatal
 }
 
 pub(crate) unsafe fn in_slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
@@ -398,6 +410,7 @@ pub unsafe extern "C" fn fmi2Reset<M: FmuModel>(c: fmi2Component) -> fmi2Status 
 /// FMI 3.0 passes the length of the values array too: every variable of this FMU is a
 /// scalar, so it must equal the number of value references (checked before either
 /// array is read).
+#[inline]
 pub(crate) fn check_n_values<M: FmuModel>(
     inst: &Instance<M>,
     F: &str,
@@ -405,20 +418,27 @@ pub(crate) fn check_n_values<M: FmuModel>(
     n_values: Option<usize>,
 ) -> Result<(), fmi2Status> {
     match n_values {
-        Some(n) if n != nvr => Err(inst.error(
-            F,
-            &format!(
-                "nValues = {n} but nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"
-            ),
-        )),
+        Some(n) if n != nvr => Err(refuse_n_values(inst, F, nvr, n)),
         _ => Ok(()),
     }
+}
+
+#[cold]
+#[inline(never)]
+fn refuse_n_values<M: FmuModel>(inst: &Instance<M>, F: &str, nvr: usize, n: usize) -> fmi2Status {
+    inst.error(
+        F,
+        &format!(
+            "nValues = {n} but nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"
+        ),
+    )
 }
 
 /// A get or set of `nvr` values (`n_values`: FMI 3.0's array length): the count and
 /// the reference array checked, the values array made by `values` (None: NULL), then
 /// `call` on the instance.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(crate) unsafe fn array_call<M: FmuModel, S>(
     api: Api,
     F: &str,
@@ -445,6 +465,7 @@ pub(crate) unsafe fn array_call<M: FmuModel, S>(
 
 macro_rules! getter {
     ($fname:ident, $t:ty, $method:ident) => {
+        #[inline]
         pub unsafe extern "C" fn $fname<M: FmuModel>(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
@@ -913,6 +934,7 @@ pub(crate) unsafe fn output_derivatives<M: FmuModel>(
     })
 }
 
+#[inline]
 pub unsafe extern "C" fn fmi2DoStep<M: FmuModel>(
     c: fmi2Component,
     currentCommunicationPoint: fmi2Real,

@@ -15,7 +15,7 @@
 
 use super::fmu_state;
 use super::logging::{Category, Logger};
-use super::model::{FmuModel, Notes};
+use super::model::{FmuModel, Notes, StepFailed};
 use super::state_machine::{allowed_in, allowed_states_in, Api, Call, FmuState};
 use super::types::*;
 use super::variables::{self, Binding, Causality, VarType, Variability, Variable};
@@ -503,7 +503,6 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    #[inline]
     fn outputs(&self, function: &str) -> Result<M::Outputs, fmi2Status> {
         match self.core.model.outputs(self.core.start_time) {
             Ok(o) => Ok(o),
@@ -512,10 +511,12 @@ impl<M: FmuModel> Instance<M> {
     }
 
     #[cold]
+    #[inline(never)]
     fn refuse_outputs(&self, function: &str, why: &str) -> fmi2Status {
         self.error(function, why)
     }
 
+    #[inline]
     pub(crate) fn get_values(
         &self,
         function: &str,
@@ -526,37 +527,48 @@ impl<M: FmuModel> Instance<M> {
         if let Err(s) = self.check(Call::GetValues, function) {
             return s;
         }
-        let table = M::variables();
-        let output_of = |vr: u32| {
-            if t == VarType::Real {
-                M::real_output_index(vr)
-            } else {
-                None
-            }
-        };
         // The importer's usual call after a step reads outputs only: this path computes
-        // them once and indexes them, without the general lookup below (which cost as
-        // many instructions again as the glue of a step). (A reference that is not an
-        // output leaves this path for the general one, which writes every value again,
-        // with the outputs computed here.)
-        let mut computed = None;
-        if self.core.model.initialized() && vrs.first().is_some_and(|&vr| output_of(vr).is_some()) {
-            let outputs = match self.outputs(function) {
-                Ok(o) => o,
-                Err(s) => return s,
-            };
-            let ordered = outputs.as_ref();
-            let all_outputs = out.iter_mut().zip(vrs).all(|(value, &vr)| {
-                output_of(vr)
-                    .and_then(|i| ordered.get(i))
-                    .map(|&x| *value = x)
-                    .is_some()
-            });
-            if all_outputs {
-                return fmi2OK;
-            }
-            computed = Some(outputs);
+        // them once and indexes them, without the general lookup (which cost as many
+        // instructions again as the glue of a step). A reference that is not an output
+        // leaves it for the general path, which writes every value again, with the
+        // outputs computed here.
+        let reads_outputs = t == VarType::Real
+            && self.core.model.initialized()
+            && vrs
+                .first()
+                .is_some_and(|&vr| M::real_output_index(vr).is_some());
+        if !reads_outputs {
+            return self.get_values_by_lookup(function, vrs, out, t, None);
         }
+        let outputs = match self.core.model.outputs(self.core.start_time) {
+            Ok(o) => o,
+            Err(e) => return self.refuse_outputs(function, &e),
+        };
+        let ordered = outputs.as_ref();
+        let all_outputs = out.iter_mut().zip(vrs).all(|(value, &vr)| {
+            M::real_output_index(vr)
+                .and_then(|i| ordered.get(i))
+                .map(|&x| *value = x)
+                .is_some()
+        });
+        if all_outputs {
+            fmi2OK
+        } else {
+            self.get_values_by_lookup(function, vrs, out, t, Some(outputs))
+        }
+    }
+
+    /// [`Self::get_values`] through the variable table, for any mix of references.
+    #[inline(never)]
+    fn get_values_by_lookup(
+        &self,
+        function: &str,
+        vrs: &[u32],
+        out: &mut [f64],
+        t: VarType,
+        computed: Option<M::Outputs>,
+    ) -> fmi2Status {
+        let table = M::variables();
         // First pass: every reference valid, before anything is computed or written.
         let mut kept: [Option<&'static Variable>; KEPT] = [None; KEPT];
         let mut need_outputs = false;
@@ -597,6 +609,7 @@ impl<M: FmuModel> Instance<M> {
         fmi2OK
     }
 
+    #[inline]
     pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
         self.get_values(self.names().get_real, vrs, out, VarType::Real)
     }
@@ -860,11 +873,45 @@ impl<M: FmuModel> Instance<M> {
         fmi2OK
     }
 
+    #[inline]
     pub fn do_step(&mut self, current: f64, step: f64) -> fmi2Status {
         let F = self.names().do_step;
         if let Err(s) = self.check(Call::DoStep, F) {
             return s;
         }
+        // Every step asks these: one branch here, the message worked out (by the same
+        // tests, in the same order) only for a step refused.
+        let t = self.core.time;
+        let end = current + step;
+        // Written as comparisons (NaN fails each; t is finite, so an infinite `current`
+        // fails the second): is_finite() compiles to integer bit tests.
+        let acceptable = step > 0.0
+            && step < f64::INFINITY
+            && (current - t).abs() <= time_tolerance(t)
+            && end < f64::INFINITY
+            && end > t
+            && self
+                .core
+                .stop_time
+                .is_none_or(|stop| end <= stop + time_tolerance(stop))
+            && self.core.model.initialized();
+        if !acceptable {
+            return self.refuse_step(current, step);
+        }
+        match self.core.model.do_step(current, step) {
+            Ok(()) => {
+                self.core.time = end;
+                self.core.last_successful_time = end;
+                fmi2OK
+            }
+            Err(failed) => self.step_failed(current, end, failed),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_step(&self, current: f64, step: f64) -> fmi2Status {
+        let F = self.names().do_step;
         let t = self.core.time;
         if !(step.is_finite() && step > 0.0) {
             return self.error(F, &format!("communicationStepSize = {step} must be > 0"));
@@ -901,43 +948,38 @@ impl<M: FmuModel> Instance<M> {
                 );
             }
         }
-        if !self.core.model.initialized() {
-            return self.error(F, "no simulation (internal inconsistency)");
-        }
-        match self.core.model.do_step(current, step) {
-            Ok(()) => {
-                self.core.time = end;
-                self.core.last_successful_time = end;
-                fmi2OK
-            }
-            Err(failed) => {
-                let reached = failed.reached;
-                self.core.last_successful_time = reached;
-                self.core.state = FmuState::StepFailed;
-                // FMI 2.0: fmi2Discard, then the status getters answer. FMI 3.0's
-                // fmi3Discard means "in the same state as before the call", which an
-                // instance at its last accepted point is not: fmi3Error, after which the
-                // standard lets the importer restore a saved FMU state (to retry with
-                // shorter steps), reset or free the instance.
-                let (status, retry) = match self.api {
-                    Api::Fmi2 => (fmi2Discard, ""),
-                    Api::Fmi3 => (
-                        fmi2Error,
-                        "; the instance stays there (fmi3SetFMUState of a state saved before the step retries it)",
-                    ),
-                };
-                self.log(
-                    status,
-                    &format!(
-                        "{F}: step {current} s -> {end} s could not be completed ({}); \
-                         {} = {reached} s{retry}",
-                        failed.why,
-                        self.names().last_successful_time
-                    ),
-                );
-                status
-            }
-        }
+        self.error(F, "no simulation (internal inconsistency)")
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn step_failed(&mut self, current: f64, end: f64, failed: StepFailed) -> fmi2Status {
+        let F = self.names().do_step;
+        let reached = failed.reached;
+        self.core.last_successful_time = reached;
+        self.core.state = FmuState::StepFailed;
+        // FMI 2.0: fmi2Discard, then the status getters answer. FMI 3.0's
+        // fmi3Discard means "in the same state as before the call", which an
+        // instance at its last accepted point is not: fmi3Error, after which the
+        // standard lets the importer restore a saved FMU state (to retry with
+        // shorter steps), reset or free the instance.
+        let (status, retry) = match self.api {
+            Api::Fmi2 => (fmi2Discard, ""),
+            Api::Fmi3 => (
+                fmi2Error,
+                "; the instance stays there (fmi3SetFMUState of a state saved before the step retries it)",
+            ),
+        };
+        self.log(
+            status,
+            &format!(
+                "{F}: step {current} s -> {end} s could not be completed ({}); \
+                 {} = {reached} s{retry}",
+                failed.why,
+                self.names().last_successful_time
+            ),
+        );
+        status
     }
 
     pub fn get_status(
