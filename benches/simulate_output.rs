@@ -1,30 +1,55 @@
 //! What `shimmy simulate` adds to the simulation: its CSV rows. 10 s at 30 m/s, 1 ms
-//! samples, each tyre model: the run with every row formatted (into a buffered sink, as
-//! the command writes them) against the same run with the samples dropped, as the median
-//! of 21 paired runs in this process. Target: at most 1.3.
+//! samples, each tyre model, into a buffered sink as the command writes them: the run
+//! as the command makes it (rows formatted and written on a second thread,
+//! `csv_output::write_csv_while`) and with every row formatted on the simulating thread
+//! (the work the text costs), each against the same run with the samples dropped, as
+//! medians of 21 paired runs in this process. Target: at most 1.3.
 
-use nose_gear_shimmy::csv_output::RowWriter;
+use nose_gear_shimmy::csv_output::{write_csv_while, RowWriter};
 use nose_gear_shimmy::time_history::{simulate_each, SpeedProfile};
 use nose_gear_shimmy::{Parameters, TyreKind};
 use std::hint::black_box;
 use std::io::{BufWriter, Write};
 use std::time::Instant;
 
-fn run(p: &Parameters, write_rows: bool) -> f64 {
+#[derive(Clone, Copy)]
+enum Rows {
+    Dropped,
+    OnThisThread,
+    AsTheCommandWrites,
+}
+
+fn run(p: &Parameters, rows: Rows) -> f64 {
     let mut out = BufWriter::with_capacity(1 << 16, std::io::sink());
-    let mut rows = RowWriter::new();
+    let simulate = |sink: &mut dyn FnMut(&_) -> Result<(), String>| {
+        simulate_each(p, SpeedProfile::Constant(30.0), 9000.0, 10.0, 1e-3, sink)
+    };
     let t0 = Instant::now();
-    simulate_each(p, SpeedProfile::Constant(30.0), 9000.0, 10.0, 1e-3, |s| {
-        if write_rows {
-            rows.write(&mut out, s).map_err(|e| e.to_string())
-        } else {
+    match rows {
+        Rows::Dropped => simulate(&mut |s| {
             black_box(s);
             Ok(())
+        })
+        .expect("the run succeeds"),
+        Rows::OnThisThread => {
+            let mut writer = RowWriter::new();
+            simulate(&mut |s| writer.write(&mut out, s).map_err(|e| e.to_string()))
+                .expect("the run succeeds")
         }
-    })
-    .expect("the run succeeds");
+        Rows::AsTheCommandWrites => write_csv_while(&mut out, simulate).expect("written"),
+    }
     out.flush().expect("sink");
     t0.elapsed().as_secs_f64()
+}
+
+/// Median over 21 pairs of (with rows / without), and the pair's times.
+fn paired(p: &Parameters, rows: Rows) -> (f64, f64, f64) {
+    let mut pairs: Vec<(f64, f64)> = (0..21)
+        .map(|_| (run(p, Rows::Dropped), run(p, rows)))
+        .collect();
+    pairs.sort_by(|a, b| (a.1 / a.0).total_cmp(&(b.1 / b.0)));
+    let (bare, full) = pairs[10];
+    (full / bare, full, bare)
 }
 
 fn main() {
@@ -33,14 +58,14 @@ fn main() {
             tyre,
             ..Parameters::default()
         };
-        let mut pairs: Vec<(f64, f64)> = (0..21).map(|_| (run(&p, false), run(&p, true))).collect();
-        pairs.sort_by(|a, b| (a.1 / a.0).total_cmp(&(b.1 / b.0)));
-        let (bare, full) = pairs[10];
+        let (ratio, full, bare) = paired(&p, Rows::AsTheCommandWrites);
+        let (inline_ratio, inline, inline_bare) = paired(&p, Rows::OnThisThread);
         println!(
-            "shimmy simulate, {tyre}: 10 s with its CSV rows in {:.2} ms, without in {:.2} ms: ratio {:.2} (target 1.3)",
+            "shimmy simulate, {tyre}: 10 s with its CSV rows in {:.2} ms, without in {:.2} ms: ratio {ratio:.2} (target 1.3); rows formatted on the simulating thread instead: {:.2} ms against {:.2} ms, ratio {inline_ratio:.2}",
             full * 1e3,
             bare * 1e3,
-            full / bare
+            inline * 1e3,
+            inline_bare * 1e3,
         );
     }
 }

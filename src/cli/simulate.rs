@@ -2,7 +2,7 @@ use super::{finite, CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::analysis::plot;
 use nose_gear_shimmy::analysis::time_plot::RunFigure;
-use nose_gear_shimmy::csv_output::{self, RowWriter};
+use nose_gear_shimmy::csv_output::{write_csv_while, CsvError};
 use nose_gear_shimmy::params::Parameters;
 use nose_gear_shimmy::time_history::{
     sample_count, simulate_each, RunError, SpeedProfile, DEFAULT_LOAD,
@@ -104,7 +104,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
     // Each sample is written as it is computed, through a buffer: memory stays the same
     // whatever the duration. Written to a temporary file first, so that a failed run
     // leaves no half-written CSV behind.
-    let (mut out, partial): (Box<dyn Write>, Option<std::path::PathBuf>) = match &args.csv {
+    let (mut out, partial): (Box<dyn Write + Send>, Option<std::path::PathBuf>) = match &args.csv {
         Some(path) => {
             let partial = path.with_extension("csv.partial");
             let file = std::fs::File::create(&partial)
@@ -115,7 +115,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             )
         }
         None => (
-            Box::new(BufWriter::with_capacity(1 << 16, std::io::stdout().lock())),
+            Box::new(BufWriter::with_capacity(1 << 16, std::io::stdout())),
             None,
         ),
     };
@@ -152,35 +152,31 @@ pub fn run(args: &SimulateArgs) -> CliResult {
 }
 
 fn write_csv(
-    out: &mut dyn Write,
+    out: &mut (dyn Write + Send),
     params: &Parameters,
     profile: SpeedProfile,
     args: &SimulateArgs,
     mut figure: Option<&mut RunFigure>,
 ) -> CliResult {
-    let io = |e: std::io::Error| format!("cannot write output: {e}");
-    let mut header = true;
-    let mut rows = RowWriter::new();
-    simulate_each(
-        params,
-        profile,
-        args.load,
-        args.duration,
-        args.output_interval,
-        |s| {
-            // Written with the first sample: a run refused before it starts prints nothing.
-            if std::mem::take(&mut header) {
-                out.write_all(csv_output::header().as_bytes()).map_err(io)?;
-            }
-            if let Some(f) = figure.as_deref_mut() {
-                f.push(s);
-            }
-            rows.write(out, s).map_err(io)
-        },
-    )
+    write_csv_while(out, |rows| {
+        simulate_each(
+            params,
+            profile,
+            args.load,
+            args.duration,
+            args.output_interval,
+            |s| {
+                if let Some(f) = figure.as_deref_mut() {
+                    f.push(s);
+                }
+                rows(s)
+            },
+        )
+    })
     .map_err(|e| match e {
-        RunError::Step(s) => CliError::Failed(s.to_string()),
-        RunError::Sink(m) => CliError::Failed(m),
-        other => CliError::Usage(other.to_string()),
+        CsvError::Write(e) => CliError::Failed(format!("cannot write output: {e}")),
+        CsvError::Run(RunError::Step(s)) => CliError::Failed(s.to_string()),
+        CsvError::Run(RunError::Sink(m)) => CliError::Failed(m),
+        CsvError::Run(other) => CliError::Usage(other.to_string()),
     })
 }
