@@ -5,7 +5,7 @@
 //! (the work the text costs), each against the same run with the samples dropped, as
 //! medians of 21 paired runs in this process. Target: at most 1.3.
 
-use nose_gear_shimmy::csv_output::{write_csv_while, RowWriter};
+use nose_gear_shimmy::csv_output::{write_csv_while, RowWriter, SampleSink};
 use nose_gear_shimmy::time_history::{simulate_each, SpeedProfile};
 use nose_gear_shimmy::{Parameters, TyreKind};
 use std::hint::black_box;
@@ -21,7 +21,7 @@ enum Rows {
 
 fn run(p: &Parameters, rows: Rows) -> f64 {
     let mut out = BufWriter::with_capacity(1 << 16, std::io::sink());
-    let simulate = |sink: &mut dyn FnMut(&_) -> Result<(), String>| {
+    let simulate = |sink: &mut SampleSink| {
         simulate_each(p, SpeedProfile::Constant(30.0), 9000.0, 10.0, 1e-3, sink)
     };
     let t0 = Instant::now();

@@ -62,6 +62,9 @@ impl RowWriter {
 const BATCH: usize = 1024;
 const BATCHES_IN_FLIGHT: usize = 4;
 
+/// What a run hands each sample to.
+pub type SampleSink<'a> = dyn FnMut(&Sample) -> Result<(), String> + 'a;
+
 /// Why [`write_csv_while`] stopped.
 #[derive(Debug)]
 pub enum CsvError {
@@ -80,7 +83,7 @@ pub enum CsvError {
 pub fn write_csv_while<W, F>(out: &mut W, run: F) -> Result<(), CsvError>
 where
     W: Write + Send + ?Sized,
-    F: FnOnce(&mut dyn FnMut(&Sample) -> Result<(), String>) -> Result<(), RunError>,
+    F: FnOnce(&mut SampleSink) -> Result<(), RunError>,
 {
     std::thread::scope(|scope| {
         let (batches, received) = mpsc::sync_channel::<Vec<Sample>>(BATCHES_IN_FLIGHT);
@@ -139,9 +142,7 @@ mod tests {
     use crate::params::Parameters;
     use crate::time_history::{simulate, simulate_each, SpeedProfile};
 
-    fn run_for(
-        duration: f64,
-    ) -> impl FnOnce(&mut dyn FnMut(&Sample) -> Result<(), String>) -> Result<(), RunError> {
+    fn run_for(duration: f64) -> impl FnOnce(&mut SampleSink) -> Result<(), RunError> {
         move |sink| {
             simulate_each(
                 &Parameters::default(),
