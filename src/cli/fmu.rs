@@ -187,36 +187,54 @@ pub fn run(args: &FmuArgs) -> CliResult {
     if args.no_check || host != Some("linux64") {
         return Ok(());
     }
-    show_working(&args.out)
+    show_working(&args.out, packaging::Standard::Fmi2)?;
+    show_working(&out3, packaging::Standard::Fmi3)
 }
 
+/// Loads the archive's Linux library as an importer would (extracted, dlopen), resolves
+/// every function of its standard and runs it for a second.
 #[cfg(unix)]
-fn show_working(fmu: &Path) -> CliResult {
+fn show_working(fmu: &Path, standard: packaging::Standard) -> CliResult {
+    use packaging::Standard;
     let fail =
         |m: &dyn std::fmt::Display| CliError::Failed(format!("packaged FMU check failed: {m}"));
+    let (token_attribute, platform, run): (_, _, packaging::loader::SmokeRun) = match standard {
+        Standard::Fmi2 => ("guid", "linux64", packaging::loader::smoke_run),
+        Standard::Fmi3 => (
+            "instantiationToken",
+            "x86_64-linux",
+            packaging::loader::smoke_run3,
+        ),
+    };
     let xml = packaging::read_entry(fmu, "modelDescription.xml").map_err(|e| fail(&e))?;
     let xml = String::from_utf8_lossy(&xml);
-    let guid = xml
-        .split("guid=\"")
+    let token = xml
+        .split(&format!(" {token_attribute}=\""))
         .nth(1)
         .and_then(|s| s.split('"').next())
-        .ok_or_else(|| fail(&"no guid in modelDescription.xml"))?
+        .ok_or_else(|| fail(&format!("no {token_attribute} in modelDescription.xml")))?
         .to_string();
-    let entry = format!("binaries/linux64/{MODEL_IDENTIFIER}.so");
+    let entry = format!("binaries/{platform}/{MODEL_IDENTIFIER}.so");
     let lib = packaging::read_entry(fmu, &entry).map_err(|e| fail(&e))?;
     let dir = std::env::temp_dir().join(format!("shimmy-fmu-check-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| fail(&e))?;
     let so = dir.join(format!("{MODEL_IDENTIFIER}.so"));
     std::fs::write(&so, lib).map_err(|e| fail(&e))?;
     let started = std::time::Instant::now();
-    let report = packaging::loader::smoke_run(&so, &guid, 30.0, 1.0, 1e-3);
+    let report = run(&so, &token, 30.0, 1.0, 1e-3);
     let _ = std::fs::remove_dir_all(&dir);
     let r = report.map_err(|e| fail(&e))?;
+    let platform_text = if r.types_platform.is_empty() {
+        String::new()
+    } else {
+        format!(", platform \"{}\"", r.types_platform)
+    };
     println!(
-        "checked {entry} (extracted, dlopen): {}/{} FMI symbols, platform \"{}\", version \"{}\"",
+        "checked {} {entry} (extracted, dlopen): {}/{} FMI {} symbols{platform_text}, version \"{}\"",
+        fmu.file_name().map_or_else(|| fmu.display().to_string(), |n| n.to_string_lossy().into_owned()),
         r.symbols_found,
         r.symbols_found + r.symbols_missing.len(),
-        r.types_platform,
+        r.version,
         r.version
     );
     println!(
@@ -231,6 +249,6 @@ fn show_working(fmu: &Path) -> CliResult {
 }
 
 #[cfg(not(unix))]
-fn show_working(_fmu: &Path) -> CliResult {
+fn show_working(_fmu: &Path, _standard: packaging::Standard) -> CliResult {
     Ok(())
 }

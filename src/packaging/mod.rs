@@ -677,6 +677,36 @@ pub mod loader {
     type GetState = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
     type StateSize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
 
+    /// A smoke run: library, GUID or instantiation token, speed, duration, step.
+    pub type SmokeRun =
+        fn(&Path, &str, f64, f64, f64) -> Result<SmokeReport, super::PackagingError>;
+
+    /// The value references the smoke runs use (the same in both standards).
+    const SPEED_VR: u32 = 0;
+    const PSI_VR: u32 = 2;
+
+    /// Steps from 0 to `duration` in steps of `step` with `advance` (which takes the step
+    /// from t and returns ψ after it): the steps taken, the end time, and ψ's amplitude,
+    /// half its peak-to-peak over the second half.
+    fn run_steps(
+        duration: f64,
+        step: f64,
+        mut advance: impl FnMut(f64) -> Result<f64, String>,
+    ) -> Result<(usize, f64, f64), String> {
+        let n = (duration / step).round() as usize;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut t = 0.0;
+        for k in 0..n {
+            let psi = advance(t)?;
+            t = (k + 1) as f64 * step;
+            if t > duration / 2.0 {
+                lo = lo.min(psi);
+                hi = hi.max(psi);
+            }
+        }
+        Ok((n, t, 0.5 * (hi - lo)))
+    }
+
     /// Resolves all 34 symbols, then runs `duration` s at `speed` m/s with `step` s
     /// communication steps; the ψ amplitude is half the peak-to-peak over the last half.
     pub fn smoke_run(
@@ -767,26 +797,19 @@ pub mod loader {
                 check(setup(c, 0, 0.0, 0.0, 1, duration), "fmi2SetupExperiment")?;
                 check(enter(c), "fmi2EnterInitializationMode")?;
                 check(
-                    set_real(c, [0u32].as_ptr(), 1, [speed].as_ptr()),
+                    set_real(c, [SPEED_VR].as_ptr(), 1, [speed].as_ptr()),
                     "fmi2SetReal",
                 )?;
                 check(exit(c), "fmi2ExitInitializationMode")?;
-                let n = (duration / step).round() as usize;
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                let mut t = 0.0;
-                for k in 0..n {
+                let (n, t, amplitude) = run_steps(duration, step, |t| {
                     check(do_step(c, t, step, 1), "fmi2DoStep")?;
-                    t = (k + 1) as f64 * step;
                     let mut psi = [0.0];
                     check(
-                        get_real(c, [2u32].as_ptr(), 1, psi.as_mut_ptr()),
+                        get_real(c, [PSI_VR].as_ptr(), 1, psi.as_mut_ptr()),
                         "fmi2GetReal",
                     )?;
-                    if t > duration / 2.0 {
-                        lo = lo.min(psi[0]);
-                        hi = hi.max(psi[0]);
-                    }
-                }
+                    Ok(psi[0])
+                })?;
                 let mut state: fmi2FMUstate = std::ptr::null_mut();
                 check(get_state(c, &mut state), "fmi2GetFMUstate")?;
                 let mut size = 0usize;
@@ -796,7 +819,7 @@ pub mod loader {
                 )?;
                 check(free_state(c, &mut state), "fmi2FreeFMUstate")?;
                 check(terminate(c), "fmi2Terminate")?;
-                Ok::<_, String>((n, t, 0.5 * (hi - lo), size))
+                Ok::<_, String>((n, t, amplitude, size))
             })();
             free(c);
             let (steps, final_time, psi_amplitude, serialized_bytes) = result?;
@@ -804,6 +827,199 @@ pub mod loader {
                 symbols_found: found,
                 symbols_missing: missing,
                 types_platform,
+                version,
+                steps,
+                final_time,
+                psi_amplitude,
+                serialized_bytes,
+            })
+        }
+    }
+
+    unsafe extern "C" fn print_logger3(
+        _env: fmi3::fmi3InstanceEnvironment,
+        status: fmi3::fmi3Status,
+        category: fmi3::fmi3String,
+        message: fmi3::fmi3String,
+    ) {
+        let s = |p: fmi2String| {
+            if p.is_null() {
+                String::new()
+            } else {
+                CStr::from_ptr(p).to_string_lossy().into_owned()
+            }
+        };
+        // FMI 3.0's status codes are FMI 2.0's first five.
+        let name = status_name(status).replace("fmi2", "fmi3");
+        eprintln!("[smoke3] {name} {}: {}", s(category), s(message));
+    }
+
+    use fmi3::{fmi3FMUState, fmi3Instance, fmi3Status, fmi3String};
+    use shimmy_fmu::fmi3::types as fmi3;
+    type Instantiate3 = unsafe extern "C" fn(
+        fmi3String,
+        fmi3String,
+        fmi3String,
+        bool,
+        bool,
+        bool,
+        bool,
+        *const u32,
+        usize,
+        fmi3::fmi3InstanceEnvironment,
+        Option<fmi3::fmi3LogMessageCallback>,
+        fmi3::IntermediateUpdate,
+    ) -> fmi3Instance;
+    type EnterInitialization3 =
+        unsafe extern "C" fn(fmi3Instance, bool, f64, f64, bool, f64) -> fmi3Status;
+    type Simple3 = unsafe extern "C" fn(fmi3Instance) -> fmi3Status;
+    type SetFloat64 =
+        unsafe extern "C" fn(fmi3Instance, *const u32, usize, *const f64, usize) -> fmi3Status;
+    type GetFloat64 =
+        unsafe extern "C" fn(fmi3Instance, *const u32, usize, *mut f64, usize) -> fmi3Status;
+    type DoStep3 = unsafe extern "C" fn(
+        fmi3Instance,
+        f64,
+        f64,
+        bool,
+        *mut bool,
+        *mut bool,
+        *mut bool,
+        *mut f64,
+    ) -> fmi3Status;
+    type Free3 = unsafe extern "C" fn(fmi3Instance);
+    type GetState3 = unsafe extern "C" fn(fmi3Instance, *mut fmi3FMUState) -> fmi3Status;
+    type StateSize3 = unsafe extern "C" fn(fmi3Instance, fmi3FMUState, *mut usize) -> fmi3Status;
+
+    /// [`smoke_run`] through the FMI 3.0 API: all 75 symbols resolved, then the same run
+    /// through fmi3InstantiateCoSimulation, fmi3SetFloat64, fmi3DoStep and fmi3GetFloat64.
+    pub fn smoke_run3(
+        lib_path: &Path,
+        token: &str,
+        speed: f64,
+        duration: f64,
+        step: f64,
+    ) -> Result<SmokeReport, super::PackagingError> {
+        smoke_run3_inner(lib_path, token, speed, duration, step)
+            .map_err(super::PackagingError::SelfCheck)
+    }
+
+    fn smoke_run3_inner(
+        lib_path: &Path,
+        token: &str,
+        speed: f64,
+        duration: f64,
+        step: f64,
+    ) -> Result<SmokeReport, String> {
+        let lib = Library::open(lib_path)?;
+        let missing: Vec<&'static str> = shimmy_fmu::api::EXPORTED3
+            .into_iter()
+            .filter(|name| lib.symbol(name).is_none())
+            .collect();
+        if !missing.is_empty() {
+            return Err(format!("missing symbols: {}", missing.join(", ")));
+        }
+        macro_rules! sym {
+            ($name:literal, $t:ty) => {{
+                let p = lib.symbol($name).ok_or(concat!("missing ", $name))?;
+                // SAFETY: the symbol is the FMI 3.0 function of that name and type.
+                unsafe { std::mem::transmute::<*mut c_void, $t>(p) }
+            }};
+        }
+        let version = sym!("fmi3GetVersion", Str);
+        let instantiate = sym!("fmi3InstantiateCoSimulation", Instantiate3);
+        let enter = sym!("fmi3EnterInitializationMode", EnterInitialization3);
+        let exit = sym!("fmi3ExitInitializationMode", Simple3);
+        let set_float = sym!("fmi3SetFloat64", SetFloat64);
+        let get_float = sym!("fmi3GetFloat64", GetFloat64);
+        let do_step = sym!("fmi3DoStep", DoStep3);
+        let get_state = sym!("fmi3GetFMUState", GetState3);
+        let state_size = sym!("fmi3SerializedFMUStateSize", StateSize3);
+        let free_state = sym!("fmi3FreeFMUState", GetState3);
+        let terminate = sym!("fmi3Terminate", Simple3);
+        let free = sym!("fmi3FreeInstance", Free3);
+        let name = CString::new("smoke3").map_err(|e| e.to_string())?;
+        let token = CString::new(token).map_err(|e| e.to_string())?;
+        // SAFETY: every call passes valid pointers of the documented lengths.
+        unsafe {
+            let version = CStr::from_ptr(version()).to_string_lossy().into_owned();
+            let c = instantiate(
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                Some(print_logger3),
+                None,
+            );
+            if c.is_null() {
+                return Err("fmi3InstantiateCoSimulation returned NULL".into());
+            }
+            let check = |st: fmi3Status, what: &str| {
+                if st == fmi3::fmi3OK {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "{what} returned {}",
+                        status_name(st).replace("fmi2", "fmi3")
+                    ))
+                }
+            };
+            let result = (|| {
+                check(
+                    enter(c, false, 0.0, 0.0, true, duration),
+                    "fmi3EnterInitializationMode",
+                )?;
+                check(
+                    set_float(c, [SPEED_VR].as_ptr(), 1, [speed].as_ptr(), 1),
+                    "fmi3SetFloat64",
+                )?;
+                check(exit(c), "fmi3ExitInitializationMode")?;
+                let (n, t, amplitude) = run_steps(duration, step, |t| {
+                    let (mut event, mut terminate, mut early) = (false, false, false);
+                    let mut reached = 0.0;
+                    check(
+                        do_step(
+                            c,
+                            t,
+                            step,
+                            true,
+                            &mut event,
+                            &mut terminate,
+                            &mut early,
+                            &mut reached,
+                        ),
+                        "fmi3DoStep",
+                    )?;
+                    let mut psi = [0.0];
+                    check(
+                        get_float(c, [PSI_VR].as_ptr(), 1, psi.as_mut_ptr(), 1),
+                        "fmi3GetFloat64",
+                    )?;
+                    Ok(psi[0])
+                })?;
+                let mut state = std::ptr::null_mut();
+                check(get_state(c, &mut state), "fmi3GetFMUState")?;
+                let mut size = 0usize;
+                check(
+                    state_size(c, state, &mut size),
+                    "fmi3SerializedFMUStateSize",
+                )?;
+                check(free_state(c, &mut state), "fmi3FreeFMUState")?;
+                check(terminate(c), "fmi3Terminate")?;
+                Ok::<_, String>((n, t, amplitude, size))
+            })();
+            free(c);
+            let (steps, final_time, psi_amplitude, serialized_bytes) = result?;
+            Ok(SmokeReport {
+                symbols_found: shimmy_fmu::api::EXPORTED3.len(),
+                symbols_missing: missing,
+                types_platform: String::new(),
                 version,
                 steps,
                 final_time,

@@ -1,7 +1,8 @@
 /* A minimal FMI 3.0 Co-Simulation master in C, compiled at test time against the
  * official FMI 3.0 headers shipped with FMPy (fmpy/c-code/fmi3Functions.h), driving the
- * library through dlopen, as tests/c/master.c does for FMI 2.0 with the same calls, so
- * that the two standards' outputs can be compared line by line.
+ * library through dlopen (Linux) or LoadLibrary (Windows: x86_64-w64-mingw32-gcc, run
+ * under Wine), as tests/c/master.c does for FMI 2.0 with the same calls, so that the two
+ * standards' and the two platforms' outputs can be compared line by line.
  *
  * usage: master3 LIBRARY TOKEN TYREMODEL SPEED DURATION STEP [TOLERANCE]
  *
@@ -30,7 +31,25 @@
 
 #include "fmi3Functions.h"
 
+#ifdef _WIN32
+#include <windows.h>
+typedef HMODULE library_t;
+static library_t open_library(const char *path) { return LoadLibraryA(path); }
+static void *find_symbol(library_t lib, const char *name) { return (void *)GetProcAddress(lib, name); }
+static void close_library(library_t lib) { FreeLibrary(lib); }
+static const char *library_error(void) {
+    static char text[32];
+    snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+#else
 #include <dlfcn.h>
+typedef void *library_t;
+static library_t open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *find_symbol(library_t lib, const char *name) { return dlsym(lib, name); }
+static void close_library(library_t lib) { dlclose(lib); }
+static const char *library_error(void) { return dlerror(); }
+#endif
 
 static int errors_logged = 0, others_logged = 0;
 
@@ -62,7 +81,7 @@ static int refused(const char *what, fmi3Status status, int logged_before) {
     if (!refused(what, (call), before_)) FAIL("%s was not refused with fmi3Error and a message", what); } while (0)
 
 #define RESOLVE(name) \
-    name##TYPE *name = (name##TYPE *)dlsym(lib, #name); \
+    name##TYPE *name = (name##TYPE *)find_symbol(lib, #name); \
     if (name) found++; else fprintf(stderr, "missing symbol %s\n", #name);
 
 int main(int argc, char **argv) {
@@ -72,8 +91,8 @@ int main(int argc, char **argv) {
     double speed = atof(argv[4]), duration = atof(argv[5]), h = atof(argv[6]);
     fmi3Boolean tolerance_defined = argc == 8;
     double tolerance = argc == 8 ? atof(argv[7]) : 0.0;
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) FAIL("cannot load %s: %s", path, dlerror());
+    library_t lib = open_library(path);
+    if (!lib) FAIL("cannot load %s: %s", path, library_error());
     int found = 0;
     RESOLVE(fmi3GetVersion) RESOLVE(fmi3SetDebugLogging) RESOLVE(fmi3InstantiateModelExchange)
     RESOLVE(fmi3InstantiateCoSimulation) RESOLVE(fmi3InstantiateScheduledExecution)
@@ -185,7 +204,7 @@ int main(int argc, char **argv) {
     free(trajectory);
     CHECK(fmi3Terminate(c));
     fmi3FreeInstance(c);
-    dlclose(lib);
+    close_library(lib);
     printf("other_messages %d\n", others_logged);
     printf("psi_final %.17g\namplitude %.17g\nOK\n", psi_final, 0.5 * (hi - lo));
     return 0;

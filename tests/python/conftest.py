@@ -149,12 +149,12 @@ def fmpy_headers():
     return headers
 
 
-def build_c_master(directory, cc):
-    """Compiles tests/c/master.c with `cc` (the system compiler, or
-    x86_64-w64-mingw32-gcc for Windows) against FMPy's official headers."""
+def build_c_master(directory, cc, name="master"):
+    """Compiles tests/c/NAME.c (master: FMI 2.0, master3: FMI 3.0) with `cc` (the system
+    compiler, or x86_64-w64-mingw32-gcc for Windows) against FMPy's official headers."""
     windows = "mingw" in cc
-    exe = os.path.join(str(directory), "master.exe" if windows else "master")
-    src = os.path.join(ROOT, "tests", "c", "master.c")
+    exe = os.path.join(str(directory), name + (".exe" if windows else ""))
+    src = os.path.join(ROOT, "tests", "c", name + ".c")
     flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-I", fmpy_headers()]
     libs = [] if windows else ["-D_POSIX_C_SOURCE=200809L", "-ldl", "-lm"]
     if shutil.which(cc) is None:

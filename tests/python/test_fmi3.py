@@ -17,7 +17,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from conftest import ROOT, TYRE_CODES, fmpy_headers, parse_master, shimmy_bin
+from conftest import ROOT, TYRE_CODES, build_c_master, fmpy_headers, parse_master, shimmy_bin
 
 TIME, DER_V, DER_FZ = 1000, 1001, 1002
 
@@ -180,19 +180,11 @@ def test_fmpy_state_round_trip_and_the_other_standards_state_refused(fmus, tyre,
         s.freeInstance()
 
 
-def _build(tmp_path, name):
-    exe = str(tmp_path / name)
-    src = os.path.join(ROOT, "tests", "c", name + ".c")
-    subprocess.run(["cc", "-std=c99", "-D_POSIX_C_SOURCE=200809L", "-Wall", "-Wextra", "-Werror",
-                    "-I", fmpy_headers(), src, "-o", exe, "-ldl", "-lm"], check=True)
-    return exe
-
-
 def test_the_c_master_on_fmi3functions_h_gives_the_fmi2_c_masters_bits(fmus, libraries, tmp_path):
     from fmpy import read_model_description
     assert os.path.isfile(os.path.join(fmpy_headers(), "fmi3Functions.h"))
     md2, md3 = (read_model_description(f) for f in fmus)
-    master2, master3 = _build(tmp_path, "master"), _build(tmp_path, "master3")
+    master2, master3 = (build_c_master(tmp_path, "cc", name) for name in ("master", "master3"))
     for tyre in TYRE_CODES:
         args = [str(tyre), "30", "1", "0.001"]
         o2 = subprocess.run([master2, libraries[0], md2.guid, *args], capture_output=True, text=True, check=True)

@@ -3,8 +3,10 @@
 linux64 must load with glibc 2.17 and give the native build's results to the last bit;
 win64 must be a PE32+ x86-64 DLL that exports exactly the 34 FMI 2.0 and 75 FMI 3.0 functions, imports only
 DLLs that ship with Windows, and, loaded by the same C master through LoadLibrary under
-Wine, give the linux64 results to the last bit. The headers are read with binutils'
-objdump, independently of the project's own reading of them (src/packaging/library.rs).
+Wine, give the linux64 results to the last bit: through FMI 2.0 (tests/c/master.c) and
+through FMI 3.0 (tests/c/master3.c, on the FMI 3.0 archive's x86_64-windows and
+x86_64-linux binaries). The headers are read with binutils' objdump, independently of the
+project's own reading of them (src/packaging/library.rs).
 """
 import os
 import re
@@ -16,7 +18,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import ROOT, build_c_master, fmpy_headers, parse_master, TYRE_CODES
+from conftest import ROOT, build_c_master, fmpy_headers, fmu_path, parse_master, TYRE_CODES
 from test_binary import FMI2_CS_FUNCTIONS
 
 MAX_GLIBC = (2, 17)
@@ -177,7 +179,7 @@ def run_windows_master(master, dll, guid, tyre_model, env):
     out = subprocess.run([WINE, master, "NoseGearShimmy.dll", guid, str(tyre_model), "30", "1", "0.001"],
                          capture_output=True, text=True, cwd=here, env=env, timeout=300)
     assert out.returncode == 0, out.stdout + out.stderr
-    return out.stdout.replace("\r\n", "\n"), out.stderr
+    return out.stdout.replace("\r\n", "\n"), out.stderr.replace("\r\n", "\n")
 
 
 @pytest.mark.parametrize("tyre_model", TYRE_CODES)
@@ -194,6 +196,56 @@ def test_win64_under_wine_equals_linux64_to_the_last_bit(windows_master, linux_m
     assert "unknown value reference 4242" in log and "is NULL" in log and "NaN" in log
     # Every line — psi at all 1000 steps as IEEE-754 bits, the refusals, the amplitude.
     assert windows == linux
+
+
+# --- FMI 3.0: the same, through the FMI 3.0 archive ------------------------------------------
+
+@pytest.fixture(scope="module")
+def fmi3_archive(tmp_path_factory):
+    """The FMI 3.0 archive beside the FMI 2.0 one (`shimmy fmu` writes STEM-fmi3.fmu),
+    unpacked, and its instantiation token."""
+    from fmpy import read_model_description
+    path = fmu_path()[:-len(".fmu")] + "-fmi3.fmu"
+    if not os.path.isfile(path):
+        pytest.fail(f"{path} not found: build both FMUs with `bash fmu/build.sh`")
+    d = tmp_path_factory.mktemp("fmi3")
+    with zipfile.ZipFile(path) as z:
+        z.extractall(d)
+    return d, read_model_description(path).guid
+
+
+@pytest.fixture(scope="module")
+def masters3(tmp_path_factory):
+    return (build_c_master(tmp_path_factory.mktemp("linux-master3"), "cc", "master3"),
+            build_c_master(tmp_path_factory.mktemp("windows-master3"), MINGW_GCC, "master3"))
+
+
+@pytest.mark.parametrize("tyre_model", TYRE_CODES)
+def test_win64_under_wine_equals_linux64_to_the_last_bit_through_fmi3(masters3, fmi3_archive, wine_env,
+                                                                      linux_master, so_path, model, tyre_model):
+    unpacked, token = fmi3_archive
+    linux_master3, windows_master3 = masters3
+    dll = unpacked / "binaries" / "x86_64-windows" / "NoseGearShimmy.dll"
+    so = unpacked / "binaries" / "x86_64-linux" / "NoseGearShimmy.so"
+    windows, log = run_windows_master(windows_master3, str(dll), token, tyre_model, wine_env)
+    out = subprocess.run([linux_master3, str(so), token, str(tyre_model), "30", "1", "0.001"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout + out.stderr
+    linux = out.stdout
+    run = parse_master(windows)
+    assert run["ok"] and run["symbols"] == 75 and len(run["psi"]) == 1000
+    assert run["replayed"] == 500, "the mid-run FMU state restored and replayed bit-identically"
+    assert run["refused"] and all(status == 3 and logged == 1 for status, logged in run["refused"].values())
+    # The messages of the refusals, not only their count, are the Linux build's (the
+    # logger's lines, "STATUS CATEGORY: MESSAGE"; Wine adds notes of its own).
+    def logged(text):
+        return [line for line in text.splitlines() if re.match(r"\d logStatus", line)]
+    assert logged(log) == logged(out.stderr) and len(logged(log)) >= len(run["refused"])
+    # Every line: psi at all 1000 steps as IEEE-754 bits, the refusals, the amplitude.
+    assert windows == linux
+    # And FMI 3.0 on Windows gives FMI 2.0's numbers on Linux.
+    fmi2 = parse_master(run_linux_master(linux_master, so_path, model.guid, tyre_model))
+    assert np.array_equal(run["psi"].view(np.uint64), fmi2["psi"].view(np.uint64))
 
 
 # --- packaging refuses what a platform cannot load -----------------------------------------
