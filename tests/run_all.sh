@@ -57,11 +57,15 @@ cargo bench --workspace --no-run --quiet
 step "memory checking (valgrind memcheck)"
 bash tests/memcheck.sh
 
-step "the Python package (crates/python) into .venv: maturin build, pip install"
-# One abi3 wheel (CPython >= 3.9) from the pinned maturin, built in the workspace's target
-# directory: the crates built above are reused, only PyO3 and crates/python compile again.
+step "the Python package (crates/python) into .venv: maturin build (manylinux2014), pip install"
+# One abi3 wheel (CPython >= 3.9) from the pinned maturin, linked by zig (installed into
+# .venv by fmu/build.sh) against glibc 2.17's symbols, so that it installs on the
+# enterprise Linux a cluster's workers run (RHEL/CentOS 7 and newer): the wheel that is
+# tested is the one a user would ship. Built in the cross builds' target directory, which
+# outlives the clone: a warm machine recompiles only this project's crates.
 rm -rf target/python-wheel
-.venv/bin/maturin build --release --quiet -m crates/python/Cargo.toml --out target/python-wheel
+PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin build --release --quiet --zig --compatibility manylinux2014 \
+    -m crates/python/Cargo.toml --target-dir "$SHIMMY_CROSS_TARGET_DIR" --out target/python-wheel
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
     target/python-wheel/nose_gear_shimmy-*.whl
 

@@ -429,3 +429,25 @@ def test_two_threads_simulate_concurrently_and_get_the_serial_results():
     for got, want in zip(results, serial):
         for name in want:
             assert_same_doubles(got[name], want[name], f"threaded {name}")
+
+
+# --- the wheel installs on enterprise Linux ---------------------------------------------------
+
+def test_the_installed_wheel_needs_at_most_glibc_2_17_and_says_so():
+    """The extension module's newest glibc symbol version, read by binutils' objdump, is at
+    most 2.17 (RHEL/CentOS 7), and the wheel's tag says manylinux 2.17, so that pip on an
+    older worker takes it instead of asking for a Rust toolchain."""
+    import importlib.metadata
+    import re
+    import shutil
+
+    from nose_gear_shimmy import _native
+    if shutil.which("objdump") is None:
+        pytest.fail("objdump not found (Debian's binutils)")
+    symbols = subprocess.run(["objdump", "-T", _native.__file__], check=True, capture_output=True, text=True).stdout
+    versions = {tuple(int(x) for x in v.split(".")) for v in re.findall(r"GLIBC_([0-9.]+)\b", symbols)}
+    assert versions and max(versions) <= (2, 17), f"{_native.__file__} needs glibc {max(versions)}"
+    wheel = importlib.metadata.distribution("nose-gear-shimmy").read_text("WHEEL") or ""
+    tags = [line.split(":", 1)[1].strip() for line in wheel.splitlines() if line.startswith("Tag:")]
+    assert tags and all(re.fullmatch(r"cp39-abi3-manylinux_2_17_x86_64|cp39-abi3-manylinux2014_x86_64", t)
+                        for t in tags), tags
