@@ -228,43 +228,66 @@ pub fn equilibrium(p: &Parameters, load: f64) -> Result<f64, OnsetError> {
 
 /// The linearised equations at speed `speed` and vertical load `load`.
 pub fn linearise(p: &Parameters, speed: f64, load: f64) -> Result<Linearisation, OnsetError> {
-    p.validate().map_err(OnsetError::Params)?;
-    if !(speed.is_finite() && speed > 0.0) {
-        return Err(OnsetError::InvalidRange(format!(
-            "speed must be > 0 m/s, got {speed}"
-        )));
+    Linearising::new(p, load)?.at(speed)
+}
+
+/// The part of the linearisation that does not depend on the speed (the parameters
+/// checked, the equilibrium, the tyre's moment expansion), worked out once for a scan
+/// over speed: it was most of each scan point's cost. [`Linearising::at`] gives what
+/// [`linearise`] gives, to the bit.
+pub struct Linearising<'a> {
+    p: &'a Parameters,
+    load: f64,
+    psi_eq: f64,
+    m: MomentExpansion,
+}
+
+impl<'a> Linearising<'a> {
+    pub fn new(p: &'a Parameters, load: f64) -> Result<Self, OnsetError> {
+        p.validate().map_err(OnsetError::Params)?;
+        let psi_eq = equilibrium(p, load)?;
+        let m = new_tyre(p).moment_expansion(p, psi_eq, load);
+        Ok(Linearising { p, load, psi_eq, m })
     }
-    let psi_eq = equilibrium(p, load)?;
-    let tyre = new_tyre(p);
-    let m: MomentExpansion = tyre.moment_expansion(p, psi_eq, load);
-    let damping = p.c + p.tyre_damping_coefficient(speed, load);
-    let kp = p.stiffness_slope(psi_eq);
-    let iz = p.iz;
-    let a0 = [
-        [0.0, 1.0, 0.0],
-        [(-kp + m.d_psi) / iz, -damping / iz, m.d_y1 / iz],
-        [speed, p.e - p.a, -speed / p.sigma],
-    ];
-    let (a1, delay) = match m.delayed {
-        Some(d) => {
-            let mut a1 = [[0.0; 3]; 3];
-            a1[1][0] = d.gain * d.psi_weight / iz;
-            a1[1][2] = d.gain / iz;
-            (a1, d.distance / speed)
+
+    /// The linearised equations at `speed`.
+    pub fn at(&self, speed: f64) -> Result<Linearisation, OnsetError> {
+        let (p, m, psi_eq) = (self.p, &self.m, self.psi_eq);
+        if !(speed.is_finite() && speed > 0.0) {
+            return Err(OnsetError::InvalidRange(format!(
+                "speed must be > 0 m/s, got {speed}"
+            )));
         }
-        None => ([[0.0; 3]; 3], 0.0),
-    };
-    Ok(Linearisation {
-        speed,
-        psi_eq,
-        a0,
-        a1,
-        delay,
-        b_psi: -(2.0 * p.b2 + 6.0 * p.b3 * psi_eq) / iz,
-        b_y1: m.d2_y1 / iz,
-        c_psi: -6.0 * p.b3 / iz,
-        c_y1: m.d3_y1 / iz,
-    })
+        let load = self.load;
+        let damping = p.c + p.tyre_damping_coefficient(speed, load);
+        let kp = p.stiffness_slope(psi_eq);
+        let iz = p.iz;
+        let a0 = [
+            [0.0, 1.0, 0.0],
+            [(-kp + m.d_psi) / iz, -damping / iz, m.d_y1 / iz],
+            [speed, p.e - p.a, -speed / p.sigma],
+        ];
+        let (a1, delay) = match m.delayed {
+            Some(d) => {
+                let mut a1 = [[0.0; 3]; 3];
+                a1[1][0] = d.gain * d.psi_weight / iz;
+                a1[1][2] = d.gain / iz;
+                (a1, d.distance / speed)
+            }
+            None => ([[0.0; 3]; 3], 0.0),
+        };
+        Ok(Linearisation {
+            speed,
+            psi_eq,
+            a0,
+            a1,
+            delay,
+            b_psi: -(2.0 * p.b2 + 6.0 * p.b3 * psi_eq) / iz,
+            b_y1: m.d2_y1 / iz,
+            c_psi: -6.0 * p.b3 / iz,
+            c_y1: m.d3_y1 / iz,
+        })
+    }
 }
 
 /// Roots in the open right half-plane, and a frequency near which the root closest to
@@ -335,6 +358,67 @@ fn wrap(angle: f64) -> f64 {
         a += two_pi;
     }
     a
+}
+
+/// Right-half-plane roots of det(λI − A) for a 3×3 A, by the Routh–Hurwitz criterion on
+/// λ³ + c₂λ² + c₁λ + c₀: the sign changes along the Routh array's first column
+/// (1, c₂, c₁ − c₀/c₂, c₀). None when an entry of that column is zero, or so small against
+/// the terms it is the difference of that rounding could have set its sign: a root on or
+/// next to the imaginary axis, where the eigenvalues decide. A tenth of the cost of the
+/// eigenvalues, which were most of a scan point's work.
+pub fn routh_hurwitz_unstable(a: &[[f64; 3]; 3]) -> Option<usize> {
+    let c2 = -(a[0][0] + a[1][1] + a[2][2]);
+    let minors = [
+        a[0][0] * a[1][1] - a[0][1] * a[1][0],
+        a[0][0] * a[2][2] - a[0][2] * a[2][0],
+        a[1][1] * a[2][2] - a[1][2] * a[2][1],
+    ];
+    let c1: f64 = minors.iter().sum();
+    let det = a[0][0] * minors[2] - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    let c0 = -det;
+    let b1 = c1 - c0 / c2;
+    // Each coefficient is a sum of products: its rounding error is a few ulps of the
+    // magnitudes of its terms, which bound what can be trusted of its sign.
+    let scale2 = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
+    let pair = |i: usize, j: usize| (a[i][i] * a[j][j]).abs() + (a[i][j] * a[j][i]).abs();
+    let scale1 = pair(0, 1) + pair(0, 2) + pair(1, 2);
+    const PERMUTATIONS: [[usize; 3]; 6] = [
+        [0, 1, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [0, 2, 1],
+        [1, 0, 2],
+        [2, 1, 0],
+    ];
+    let scale0: f64 = PERMUTATIONS
+        .iter()
+        .map(|q| (a[0][q[0]] * a[1][q[1]] * a[2][q[2]]).abs())
+        .sum();
+    let scale_b1 = scale1 + (scale0 + (c0 / c2).abs() * scale2) / c2.abs();
+    let trust = 64.0 * f64::EPSILON;
+    let firm = |v: f64, scale: f64| v.is_finite() && v.abs() > trust * scale;
+    if !(firm(c2, scale2) && firm(c0, scale0) && firm(b1, scale_b1)) {
+        return None;
+    }
+    let column = [1.0, c2, b1, c0];
+    Some(
+        column
+            .windows(2)
+            .filter(|w| (w[0] > 0.0) != (w[1] > 0.0))
+            .count(),
+    )
+}
+
+/// How many roots of det Δ lie in the right half-plane: [`count_unstable`]'s count, from
+/// the Routh–Hurwitz criterion where it decides.
+pub fn unstable_count(lin: &Linearisation) -> usize {
+    if !lin.has_delay() {
+        if let Some(n) = routh_hurwitz_unstable(&lin.a0) {
+            return n;
+        }
+    }
+    count_unstable(lin).unstable
 }
 
 /// Counts the roots of det Δ in the right half-plane.
@@ -650,9 +734,9 @@ pub fn hopf_points(
         )));
     }
     p.validate().map_err(OnsetError::Params)?;
-    let count_at = |v: f64| -> Result<StabilityCount, OnsetError> {
-        Ok(count_unstable(&linearise(p, v, load)?))
-    };
+    let linearising = Linearising::new(p, load)?;
+    let count_at =
+        |v: f64| -> Result<usize, OnsetError> { Ok(unstable_count(&linearising.at(v)?)) };
     let ratio = (hi / lo).powf(1.0 / (SCAN_POINTS - 1) as f64);
     let mut points = Vec::new();
     let mut v_prev = lo;
@@ -664,24 +748,23 @@ pub fn hopf_points(
             lo * ratio.powi(k as i32)
         };
         let c = count_at(v)?;
-        if c.unstable != c_prev.unstable {
+        if c != c_prev {
             // Narrow the bracket on the root count, then polish with Newton.
             let (mut a, mut b) = (v_prev, v);
-            let (mut ca, mut cb) = (c_prev, c);
             for _ in 0..40 {
                 if b - a < 1e-7 * b {
                     break;
                 }
                 let m = 0.5 * (a + b);
-                let cm = count_at(m)?;
-                if cm.unstable == ca.unstable {
+                if count_at(m)? == c_prev {
                     a = m;
-                    ca = cm;
                 } else {
                     b = m;
-                    cb = cm;
                 }
             }
+            // The roots themselves, for Newton's first frequency, only at the bracket.
+            let ca = count_unstable(&linearising.at(a)?);
+            let cb = count_unstable(&linearising.at(b)?);
             let guess_omega = if cb.critical_omega > 0.0 {
                 cb.critical_omega
             } else {
@@ -720,6 +803,7 @@ pub fn onset(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::TyreKind;
 
     #[test]
     fn null_vectors_annihilate_the_matrix() {
@@ -730,6 +814,67 @@ mod tests {
         let q = null_vector(&m);
         let r = mat_vec(&m, &q);
         assert!(norm(&r) < 1e-8 * norm(&q) * 1e5, "{r:?}");
+    }
+
+    #[test]
+    fn the_routh_hurwitz_count_is_the_eigenvalue_count() {
+        // Random matrices with entries over ten decades, and the gear's own Jacobians
+        // through and around onset: where the criterion answers, it answers as the
+        // eigenvalues do; it declines only next to the imaginary axis.
+        let mut state = 0x9e3779b97f4a7c15u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let eigen_count = |a: &[[f64; 3]; 3]| {
+            Matrix3::from_fn(|i, j| a[i][j])
+                .complex_eigenvalues()
+                .iter()
+                .filter(|l| l.re > 0.0)
+                .count()
+        };
+        let (mut answered, mut declined) = (0, 0);
+        for _ in 0..20_000 {
+            let mut a = [[0.0; 3]; 3];
+            for v in a.iter_mut().flatten() {
+                *v = (2.0 * uniform() - 1.0) * 10f64.powf(10.0 * uniform() - 5.0);
+            }
+            match routh_hurwitz_unstable(&a) {
+                Some(n) => {
+                    assert_eq!(n, eigen_count(&a), "{a:?}");
+                    answered += 1;
+                }
+                None => declined += 1,
+            }
+        }
+        assert!(
+            declined * 100 < answered,
+            "{declined} declined of {answered}"
+        );
+        for tyre in [
+            TyreKind::SOMIESKI,
+            TyreKind::from_code(3).expect("registered"),
+        ] {
+            let p = Parameters {
+                tyre,
+                ..Parameters::default()
+            };
+            for k in 0..=400 {
+                let v = 1.0 + 0.2 * k as f64;
+                let lin = linearise(&p, v, 9000.0).unwrap();
+                assert!(!lin.has_delay());
+                let exact = count_unstable(&lin).unstable;
+                assert_eq!(unstable_count(&lin), exact, "{tyre} at V = {v}");
+                if let Some(n) = routh_hurwitz_unstable(&lin.a0) {
+                    assert_eq!(n, exact, "{tyre} at V = {v}");
+                }
+            }
+        }
+        // A pair on the axis (λ = ±2i, −1): declined, not guessed.
+        let on_axis = [[0.0, 1.0, 0.0], [-4.0, 0.0, 0.0], [0.0, 0.0, -1.0]];
+        assert_eq!(routh_hurwitz_unstable(&on_axis), None);
     }
 
     #[test]
