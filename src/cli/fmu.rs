@@ -198,13 +198,9 @@ fn show_working(fmu: &Path, standard: packaging::Standard) -> CliResult {
     use packaging::Standard;
     let fail =
         |m: &dyn std::fmt::Display| CliError::Failed(format!("packaged FMU check failed: {m}"));
-    let (token_attribute, platform, run): (_, _, packaging::loader::SmokeRun) = match standard {
-        Standard::Fmi2 => ("guid", "linux64", packaging::loader::smoke_run),
-        Standard::Fmi3 => (
-            "instantiationToken",
-            "x86_64-linux",
-            packaging::loader::smoke_run3,
-        ),
+    let (token_attribute, platform) = match standard {
+        Standard::Fmi2 => ("guid", "linux64"),
+        Standard::Fmi3 => ("instantiationToken", "x86_64-linux"),
     };
     let xml = packaging::read_entry(fmu, "modelDescription.xml").map_err(|e| fail(&e))?;
     let xml = String::from_utf8_lossy(&xml);
@@ -221,7 +217,7 @@ fn show_working(fmu: &Path, standard: packaging::Standard) -> CliResult {
     let so = dir.join(format!("{MODEL_IDENTIFIER}.so"));
     std::fs::write(&so, lib).map_err(|e| fail(&e))?;
     let started = std::time::Instant::now();
-    let report = run(&so, &token, 30.0, 1.0, 1e-3);
+    let report = packaging::loader::smoke_run(standard, &so, &token, 30.0, 1.0, 1e-3);
     let _ = std::fs::remove_dir_all(&dir);
     let r = report.map_err(|e| fail(&e))?;
     let platform_text = if r.types_platform.is_empty() {
@@ -232,8 +228,8 @@ fn show_working(fmu: &Path, standard: packaging::Standard) -> CliResult {
     println!(
         "checked {} {entry} (extracted, dlopen): {}/{} FMI {} symbols{platform_text}, version \"{}\"",
         fmu.file_name().map_or_else(|| fmu.display().to_string(), |n| n.to_string_lossy().into_owned()),
-        r.symbols_found,
-        r.symbols_found + r.symbols_missing.len(),
+        r.symbols,
+        r.symbols,
         r.version,
         r.version
     );

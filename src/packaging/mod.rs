@@ -630,8 +630,8 @@ pub mod loader {
 
     /// What the smoke run found.
     pub struct SmokeReport {
-        pub symbols_found: usize,
-        pub symbols_missing: Vec<&'static str>,
+        /// Every function of the standard, each resolved.
+        pub symbols: usize,
         pub types_platform: String,
         pub version: String,
         pub steps: usize,
@@ -677,10 +677,6 @@ pub mod loader {
     type GetState = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
     type StateSize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
 
-    /// A smoke run: library, GUID or instantiation token, speed, duration, step.
-    pub type SmokeRun =
-        fn(&Path, &str, f64, f64, f64) -> Result<SmokeReport, super::PackagingError>;
-
     /// The value references the smoke runs use (the same in both standards).
     const SPEED_VR: u32 = 0;
     const PSI_VR: u32 = 2;
@@ -707,58 +703,67 @@ pub mod loader {
         Ok((n, t, 0.5 * (hi - lo)))
     }
 
-    /// Resolves all 34 symbols, then runs `duration` s at `speed` m/s with `step` s
-    /// communication steps; the ψ amplitude is half the peak-to-peak over the last half.
+    /// Opens the library and resolves every function of `standard` (34 of FMI 2.0, 75 of
+    /// FMI 3.0), then runs `duration` s at `speed` m/s with `step` s communication steps
+    /// through that standard's API (`token`: the GUID or the instantiation token); the ψ
+    /// amplitude is half the peak-to-peak over the last half.
     pub fn smoke_run(
+        standard: super::Standard,
         lib_path: &Path,
-        guid: &str,
+        token: &str,
         speed: f64,
         duration: f64,
         step: f64,
     ) -> Result<SmokeReport, super::PackagingError> {
-        smoke_run_inner(lib_path, guid, speed, duration, step)
-            .map_err(super::PackagingError::SelfCheck)
+        let names = super::required_exports(standard);
+        let run = || {
+            let lib = Library::open(lib_path)?;
+            let missing: Vec<&str> = names
+                .iter()
+                .copied()
+                .filter(|name| lib.symbol(name).is_none())
+                .collect();
+            if !missing.is_empty() {
+                return Err(format!("missing symbols: {}", missing.join(", ")));
+            }
+            match standard {
+                super::Standard::Fmi2 => fmi2_run(&lib, token, speed, duration, step),
+                super::Standard::Fmi3 => fmi3_run(&lib, token, speed, duration, step),
+            }
+        };
+        run().map_err(super::PackagingError::SelfCheck)
     }
 
-    fn smoke_run_inner(
-        lib_path: &Path,
+    /// A function of the open library `$lib` as the C type `$t`.
+    macro_rules! sym {
+        ($lib:expr, $name:literal, $t:ty) => {{
+            let p = $lib.symbol($name).ok_or(concat!("missing ", $name))?;
+            // SAFETY: the symbol is the FMI function of that name and type.
+            unsafe { std::mem::transmute::<*mut c_void, $t>(p) }
+        }};
+    }
+
+    fn fmi2_run(
+        lib: &Library,
         guid: &str,
         speed: f64,
         duration: f64,
         step: f64,
     ) -> Result<SmokeReport, String> {
-        let lib = Library::open(lib_path)?;
-        let mut missing = Vec::new();
-        for name in shimmy_fmu::api::EXPORTED {
-            if lib.symbol(name).is_none() {
-                missing.push(name);
-            }
-        }
-        let found = shimmy_fmu::api::EXPORTED.len() - missing.len();
-        if !missing.is_empty() {
-            return Err(format!("missing symbols: {}", missing.join(", ")));
-        }
-        macro_rules! sym {
-            ($name:literal, $t:ty) => {{
-                let p = lib.symbol($name).ok_or(concat!("missing ", $name))?;
-                // SAFETY: the symbol is the FMI function of that name and type.
-                unsafe { std::mem::transmute::<*mut c_void, $t>(p) }
-            }};
-        }
-        let instantiate = sym!("fmi2Instantiate", Instantiate);
-        let setup = sym!("fmi2SetupExperiment", Setup);
-        let enter = sym!("fmi2EnterInitializationMode", Simple);
-        let exit = sym!("fmi2ExitInitializationMode", Simple);
-        let terminate = sym!("fmi2Terminate", Simple);
-        let set_real = sym!("fmi2SetReal", SetReal);
-        let get_real = sym!("fmi2GetReal", GetReal);
-        let do_step = sym!("fmi2DoStep", DoStep);
-        let free = sym!("fmi2FreeInstance", Free);
-        let platform = sym!("fmi2GetTypesPlatform", Str);
-        let version = sym!("fmi2GetVersion", Str);
-        let get_state = sym!("fmi2GetFMUstate", GetState);
-        let state_size = sym!("fmi2SerializedFMUstateSize", StateSize);
-        let free_state = sym!("fmi2FreeFMUstate", GetState);
+        let instantiate = sym!(lib, "fmi2Instantiate", Instantiate);
+        let setup = sym!(lib, "fmi2SetupExperiment", Setup);
+        let enter = sym!(lib, "fmi2EnterInitializationMode", Simple);
+        let exit = sym!(lib, "fmi2ExitInitializationMode", Simple);
+        let terminate = sym!(lib, "fmi2Terminate", Simple);
+        let set_real = sym!(lib, "fmi2SetReal", SetReal);
+        let get_real = sym!(lib, "fmi2GetReal", GetReal);
+        let do_step = sym!(lib, "fmi2DoStep", DoStep);
+        let free = sym!(lib, "fmi2FreeInstance", Free);
+        let platform = sym!(lib, "fmi2GetTypesPlatform", Str);
+        let version = sym!(lib, "fmi2GetVersion", Str);
+        let get_state = sym!(lib, "fmi2GetFMUstate", GetState);
+        let state_size = sym!(lib, "fmi2SerializedFMUstateSize", StateSize);
+        let free_state = sym!(lib, "fmi2FreeFMUstate", GetState);
 
         let callbacks = fmi2CallbackFunctions {
             logger: Some(stderr_logger()),
@@ -824,8 +829,7 @@ pub mod loader {
             free(c);
             let (steps, final_time, psi_amplitude, serialized_bytes) = result?;
             Ok(SmokeReport {
-                symbols_found: found,
-                symbols_missing: missing,
+                symbols: super::required_exports(super::Standard::Fmi2).len(),
                 types_platform,
                 version,
                 steps,
@@ -891,53 +895,27 @@ pub mod loader {
     type GetState3 = unsafe extern "C" fn(fmi3Instance, *mut fmi3FMUState) -> fmi3Status;
     type StateSize3 = unsafe extern "C" fn(fmi3Instance, fmi3FMUState, *mut usize) -> fmi3Status;
 
-    /// [`smoke_run`] through the FMI 3.0 API: all 75 symbols resolved, then the same run
-    /// through fmi3InstantiateCoSimulation, fmi3SetFloat64, fmi3DoStep and fmi3GetFloat64.
-    pub fn smoke_run3(
-        lib_path: &Path,
-        token: &str,
-        speed: f64,
-        duration: f64,
-        step: f64,
-    ) -> Result<SmokeReport, super::PackagingError> {
-        smoke_run3_inner(lib_path, token, speed, duration, step)
-            .map_err(super::PackagingError::SelfCheck)
-    }
-
-    fn smoke_run3_inner(
-        lib_path: &Path,
+    /// [`smoke_run`]'s run through fmi3InstantiateCoSimulation, fmi3SetFloat64,
+    /// fmi3DoStep and fmi3GetFloat64.
+    fn fmi3_run(
+        lib: &Library,
         token: &str,
         speed: f64,
         duration: f64,
         step: f64,
     ) -> Result<SmokeReport, String> {
-        let lib = Library::open(lib_path)?;
-        let missing: Vec<&'static str> = shimmy_fmu::api::EXPORTED3
-            .into_iter()
-            .filter(|name| lib.symbol(name).is_none())
-            .collect();
-        if !missing.is_empty() {
-            return Err(format!("missing symbols: {}", missing.join(", ")));
-        }
-        macro_rules! sym {
-            ($name:literal, $t:ty) => {{
-                let p = lib.symbol($name).ok_or(concat!("missing ", $name))?;
-                // SAFETY: the symbol is the FMI 3.0 function of that name and type.
-                unsafe { std::mem::transmute::<*mut c_void, $t>(p) }
-            }};
-        }
-        let version = sym!("fmi3GetVersion", Str);
-        let instantiate = sym!("fmi3InstantiateCoSimulation", Instantiate3);
-        let enter = sym!("fmi3EnterInitializationMode", EnterInitialization3);
-        let exit = sym!("fmi3ExitInitializationMode", Simple3);
-        let set_float = sym!("fmi3SetFloat64", SetFloat64);
-        let get_float = sym!("fmi3GetFloat64", GetFloat64);
-        let do_step = sym!("fmi3DoStep", DoStep3);
-        let get_state = sym!("fmi3GetFMUState", GetState3);
-        let state_size = sym!("fmi3SerializedFMUStateSize", StateSize3);
-        let free_state = sym!("fmi3FreeFMUState", GetState3);
-        let terminate = sym!("fmi3Terminate", Simple3);
-        let free = sym!("fmi3FreeInstance", Free3);
+        let version = sym!(lib, "fmi3GetVersion", Str);
+        let instantiate = sym!(lib, "fmi3InstantiateCoSimulation", Instantiate3);
+        let enter = sym!(lib, "fmi3EnterInitializationMode", EnterInitialization3);
+        let exit = sym!(lib, "fmi3ExitInitializationMode", Simple3);
+        let set_float = sym!(lib, "fmi3SetFloat64", SetFloat64);
+        let get_float = sym!(lib, "fmi3GetFloat64", GetFloat64);
+        let do_step = sym!(lib, "fmi3DoStep", DoStep3);
+        let get_state = sym!(lib, "fmi3GetFMUState", GetState3);
+        let state_size = sym!(lib, "fmi3SerializedFMUStateSize", StateSize3);
+        let free_state = sym!(lib, "fmi3FreeFMUState", GetState3);
+        let terminate = sym!(lib, "fmi3Terminate", Simple3);
+        let free = sym!(lib, "fmi3FreeInstance", Free3);
         let name = CString::new("smoke3").map_err(|e| e.to_string())?;
         let token = CString::new(token).map_err(|e| e.to_string())?;
         // SAFETY: every call passes valid pointers of the documented lengths.
@@ -1017,8 +995,7 @@ pub mod loader {
             free(c);
             let (steps, final_time, psi_amplitude, serialized_bytes) = result?;
             Ok(SmokeReport {
-                symbols_found: shimmy_fmu::api::EXPORTED3.len(),
-                symbols_missing: missing,
+                symbols: super::required_exports(super::Standard::Fmi3).len(),
                 types_platform: String::new(),
                 version,
                 steps,
