@@ -83,7 +83,13 @@ pub enum Call {
     DoStep,
     CancelStep,
     GetStatus,
+    /// `fmi3GetNumberOfVariableDependencies` and `fmi3GetVariableDependencies` (FMI 3.0
+    /// only).
+    GetVariableDependencies,
 }
+
+/// The last call: the tables have one row per call, up to this one.
+const LAST_CALL: Call = Call::GetVariableDependencies;
 
 const fn mask(states: &[FmuState]) -> u16 {
     let mut m = 0;
@@ -162,10 +168,12 @@ const TABLE: &[(Call, u16)] = &[
         Call::GetStatus,
         mask(&[StepComplete, StepFailed, StepCanceled, Terminated]),
     ),
+    // FMI 2.0 has no such function.
+    (Call::GetVariableDependencies, 0),
 ];
 
 /// How many calls the state machine distinguishes.
-const CALLS: usize = Call::GetStatus as usize + 1;
+const CALLS: usize = LAST_CALL as usize + 1;
 
 /// `base` with the rows of `changes` replaced.
 const fn with_changes(base: &[(Call, u16)], changes: &[(Call, u16)]) -> [(Call, u16); CALLS] {
@@ -190,7 +198,12 @@ const fn with_changes(base: &[(Call, u16)], changes: &[(Call, u16)]) -> [(Call, 
 /// StepDiscarded). `fmi3EnterInitializationMode` takes FMI 2.0's `fmi2SetupExperiment`
 /// arguments, so SetupExperiment is never allowed; start values may be read in
 /// Instantiated; there are no status getters and no StepCanceled; input derivatives
-/// are variables (set like inputs, as FMI 2.0 allows SetRealInputDerivatives).
+/// are variables (set like inputs, as FMI 2.0 allows SetRealInputDerivatives). The
+/// dependency functions are allowed in the states whose "Allowed Function Calls" list
+/// them (Instantiated, Initialization Mode, Step Mode, Terminated: the standard's
+/// development text since modelica/fmi-standard#2174; the released 3.0.2 lists them in
+/// no state, and the Reference FMUs allow them in any): StepFailed is this FMU's Step
+/// Mode after a step it could not complete.
 const TABLE3: [(Call, u16); CALLS] = with_changes(
     TABLE,
     &[
@@ -216,6 +229,16 @@ const TABLE3: [(Call, u16); CALLS] = with_changes(
             mask(&[InitializationMode, StepComplete, StepFailed, Terminated]),
         ),
         (Call::GetStatus, 0),
+        (
+            Call::GetVariableDependencies,
+            mask(&[
+                Instantiated,
+                InitializationMode,
+                StepComplete,
+                StepFailed,
+                Terminated,
+            ]),
+        ),
     ],
 );
 
@@ -266,7 +289,7 @@ mod tests {
             for (i, (call, _)) in table.iter().enumerate() {
                 assert_eq!(*call as usize, i, "{call:?}");
             }
-            assert_eq!(table.len(), Call::GetStatus as usize + 1);
+            assert_eq!(table.len(), LAST_CALL as usize + 1);
         }
     }
 
@@ -283,6 +306,18 @@ mod tests {
         assert!(!a(Call::Terminate, Instantiated));
         assert!(!a(Call::GetStatus, StepComplete));
         assert!(a(Call::FreeInstance, Fatal));
+        for s in [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            StepFailed,
+            Terminated,
+        ] {
+            assert!(a(Call::GetVariableDependencies, s), "{s:?}");
+        }
+        assert!(!a(Call::GetVariableDependencies, Error));
+        assert!(!a(Call::GetVariableDependencies, Fatal));
+        assert!(allowed_states(Call::GetVariableDependencies).is_empty());
         assert_eq!(Api::Fmi3.state_name(StepComplete), "StepMode");
         assert_eq!(Api::Fmi2.state_name(StepComplete), "StepComplete");
     }
@@ -306,6 +341,7 @@ mod tests {
             Call::DoStep,
             Call::CancelStep,
             Call::GetStatus,
+            Call::GetVariableDependencies,
         ] {
             assert_eq!(
                 TABLE.iter().filter(|(c, _)| *c == call).count(),

@@ -39,6 +39,12 @@ pub const fmi3Fatal: fmi3Status = 4;
 
 /// `fmi3DependencyKind` (a C enum).
 pub type fmi3DependencyKind = c_int;
+pub const fmi3Independent: fmi3DependencyKind = 0;
+pub const fmi3Constant: fmi3DependencyKind = 1;
+pub const fmi3Fixed: fmi3DependencyKind = 2;
+pub const fmi3Tunable: fmi3DependencyKind = 3;
+pub const fmi3Discrete: fmi3DependencyKind = 4;
+pub const fmi3Dependent: fmi3DependencyKind = 5;
 /// `fmi3IntervalQualifier` (a C enum).
 pub type fmi3IntervalQualifier = c_int;
 
