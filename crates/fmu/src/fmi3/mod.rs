@@ -12,6 +12,9 @@
 //!   this FMU does not provide (Model Exchange, Scheduled Execution, Event Mode, clocks,
 //!   Configuration Mode, directional derivatives) exist, log why and return fmi3Error
 //!   (NULL from the other `fmi3Instantiate*`).
+//! - [`dependencies`]: the `<ModelStructure>` dependencies, from the variable table:
+//!   what the model description declares and what `fmi3GetVariableDependencies`
+//!   answers.
 //! - [`model_description`]: the FMI 3.0 `modelDescription.xml`.
 //!
 //! The differences kept per standard elsewhere: the state-machine table
@@ -20,6 +23,7 @@
 //! ([`crate::logging`]), and a DoStep that cannot be completed (fmi3Error with
 //! `lastSuccessfulTime`, see [`crate::instance::Instance::do_step`]).
 
+pub mod dependencies;
 pub mod glue;
 pub mod instance;
 pub mod model_description;

@@ -9,14 +9,15 @@
 //! Co-Simulation capability flags of FMI 3.0, and `ModelStructure` entries that name
 //! variables by value reference instead of by index.
 
+use super::dependencies::{unknowns, Phase};
 use super::glue::instantiation_token;
 use super::instance::{derivative_name, derivatives, time_vr};
 use crate::model::FmuModel;
 use crate::model_description::{
-    attributes, dependency_list, log_categories, to_xml, unit_definitions, Common,
-    DefaultExperiment, Document, Header, IntegerAttributes, RealAttributes,
+    attributes, log_categories, to_xml, unit_definitions, Common, DefaultExperiment, Document,
+    Header, IntegerAttributes, RealAttributes,
 };
-use crate::variables::{Causality, Initial, Variable};
+use crate::variables::Variable;
 use serde::Serialize;
 
 /// The unit of an input's first derivative (a unit without one here makes the model
@@ -134,9 +135,21 @@ fn typed(v: &Variable) -> TypedVariable {
     }
 }
 
-/// Value references of `names` in `vars`, ascending, space separated.
-fn value_references(vars: &[Variable], names: &[&str]) -> Result<String, String> {
-    dependency_list(vars, names, |_, v| v.vr as usize)
+/// The elements of `phase`'s list of `<ModelStructure>`: each dependent with its
+/// dependencies (value references, ascending, space separated), as
+/// [`super::dependencies`] gives them to `fmi3GetVariableDependencies` too.
+fn model_structure_list<M: FmuModel>(phase: Phase) -> Result<Vec<Unknown>, String> {
+    Ok(unknowns::<M>(phase)?
+        .into_iter()
+        .map(|(vr, dependencies)| Unknown {
+            value_reference: vr,
+            dependencies: dependencies
+                .iter()
+                .map(u32::to_string)
+                .collect::<Vec<_>>()
+                .join(" "),
+        })
+        .collect())
 }
 
 /// The unit of the derivative of a variable in `unit`.
@@ -220,20 +233,8 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
             derivative: Some(input.vr),
         }));
     }
-    let mut outputs = Vec::new();
-    let mut initial_unknowns = Vec::new();
-    for v in vars.iter().filter(|v| v.causality == Causality::Output) {
-        outputs.push(Unknown {
-            value_reference: v.vr,
-            dependencies: value_references(vars, v.output_dependencies)?,
-        });
-        if matches!(v.initial, Initial::Calculated) {
-            initial_unknowns.push(Unknown {
-                value_reference: v.vr,
-                dependencies: value_references(vars, &v.initial_dependency_names())?,
-            });
-        }
-    }
+    let outputs = model_structure_list::<M>(Phase::Simulation)?;
+    let initial_unknowns = model_structure_list::<M>(Phase::Initialization)?;
     let md = Document {
         fmi_version: "3.0",
         model_name: info.identifier,
