@@ -4,8 +4,10 @@
 //! round trip; the FMI 3.0 rules (DoStep's output arguments, the merged
 //! EnterInitializationMode, `time` and `der(<input>)` variables, nValues); every bad
 //! input refused as FMI 2.0 refuses it, with the instance unchanged; what is not
-//! provided refused with a logged reason; and each standard refusing the other's FMU
-//! states and instances.
+//! provided refused with a logged reason; each standard refusing the other's FMU
+//! states and instances; and the dependency functions answering, in every state they
+//! are allowed in, what the model description's `<ModelStructure>` declares (for the
+//! gear and for the test-only oscillator), refusing bad arguments with one message.
 
 #![allow(non_upper_case_globals)]
 
@@ -521,10 +523,6 @@ fn functions_of_what_is_not_provided_return_fmi3error_with_a_logged_reason() {
             "no structural parameters"
         );
         refused!((f.fmi3ExitConfigurationMode)(c), "no structural parameters");
-        refused!(
-            (f.fmi3GetNumberOfVariableDependencies)(c, 2, &mut n),
-            "ModelStructure"
-        );
         let seed = [1.0];
         refused!(
             (f.fmi3GetDirectionalDerivative)(
@@ -637,4 +635,578 @@ fn logging_follows_fmi3_rules() {
         );
         assert!(u.log.last().contains("unknown log category 'logNothing'"));
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// fmi3GetNumberOfVariableDependencies and fmi3GetVariableDependencies, judged against the
+// <ModelStructure> of the FMI 3.0 model description, read here with a scanner of its own
+// (and cross-checked against the committed FMI 2.0 model description, which another
+// code path writes and `tests/fmu_model_description.rs` keeps up to date).
+// ---------------------------------------------------------------------------------------
+
+/// The attribute text of every `<tag ...>` element of `xml`.
+fn element_heads<'a>(xml: &'a str, tag: &str) -> Vec<&'a str> {
+    xml.split(&format!("<{tag} "))
+        .skip(1)
+        .map(|rest| rest.split('>').next().unwrap_or(""))
+        .collect()
+}
+
+/// Attribute `name` of an element head (None: absent).
+fn attribute(head: &str, name: &str) -> Option<String> {
+    // A space before every attribute, the first one too.
+    format!(" {head}")
+        .split(&format!(" {name}=\""))
+        .nth(1)
+        .and_then(|s| s.split('"').next())
+        .map(str::to_string)
+}
+
+/// What `<ModelStructure>` declares for one dependent: its value reference and, for
+/// each known it depends on, the known's value reference and kind, in document order.
+#[derive(Debug, Clone, PartialEq)]
+struct Declared {
+    vr: u32,
+    dependencies: Vec<(u32, fmi3DependencyKind)>,
+}
+
+fn kind_code(name: &str) -> fmi3DependencyKind {
+    match name {
+        "independent" => 0,
+        "constant" => 1,
+        "fixed" => 2,
+        "tunable" => 3,
+        "discrete" => 4,
+        "dependent" => 5,
+        other => panic!("dependenciesKind '{other}' is not an fmi3DependencyKind"),
+    }
+}
+
+/// One `<Output>` or `<InitialUnknown>` (FMI 3.0) or `<Unknown>` (FMI 2.0) element:
+/// `vr` maps what the element names (FMI 2.0: 1-based indices) to value references.
+fn declared(head: &str, key: &str, vr: &dyn Fn(&str) -> u32) -> Declared {
+    let dependent = vr(&attribute(head, key).expect("the element names its variable"));
+    // An absent `dependencies` would mean "depends on every known": this FMU always
+    // lists them (possibly none).
+    let list = attribute(head, "dependencies")
+        .unwrap_or_else(|| panic!("{head}: no dependencies attribute"));
+    let knowns: Vec<u32> = list.split_whitespace().map(vr).collect();
+    // No dependenciesKind: "no particular structure", that is fmi3Dependent.
+    let kinds: Vec<fmi3DependencyKind> = match attribute(head, "dependenciesKind") {
+        Some(k) => k.split_whitespace().map(kind_code).collect(),
+        None => vec![fmi3Dependent; knowns.len()],
+    };
+    assert_eq!(kinds.len(), knowns.len(), "{head}");
+    Declared {
+        vr: dependent,
+        dependencies: knowns.into_iter().zip(kinds).collect(),
+    }
+}
+
+/// The FMI 3.0 model description's <ModelStructure>: (Outputs, InitialUnknowns).
+fn model_structure3(xml: &str) -> (Vec<Declared>, Vec<Declared>) {
+    let structure = xml
+        .split("<ModelStructure>")
+        .nth(1)
+        .expect("a <ModelStructure>");
+    let vr = |s: &str| s.parse::<u32>().unwrap_or_else(|_| panic!("vr '{s}'"));
+    let list = |tag: &str| -> Vec<Declared> {
+        element_heads(structure, tag)
+            .into_iter()
+            .map(|h| declared(h, "valueReference", &vr))
+            .collect()
+    };
+    (list("Output"), list("InitialUnknown"))
+}
+
+/// The FMI 2.0 model description's <ModelStructure> with value references for indices.
+fn model_structure2(xml: &str) -> (Vec<Declared>, Vec<Declared>) {
+    let vrs: Vec<String> = element_heads(xml, "ScalarVariable")
+        .into_iter()
+        .map(|h| attribute(h, "valueReference").expect("valueReference"))
+        .collect();
+    let vr = |index: &str| {
+        let i: usize = index.parse().unwrap_or_else(|_| panic!("index '{index}'"));
+        vrs[i - 1].parse::<u32>().unwrap()
+    };
+    let structure = xml
+        .split("<ModelStructure>")
+        .nth(1)
+        .expect("ModelStructure");
+    let (outputs, initial) = structure
+        .split_once("<InitialUnknowns>")
+        .expect("<InitialUnknowns>");
+    let list = |part: &str| -> Vec<Declared> {
+        element_heads(part, "Unknown")
+            .into_iter()
+            .map(|h| declared(h, "index", &vr))
+            .collect()
+    };
+    (list(outputs), list(initial))
+}
+
+/// Every value reference of the FMI 3.0 model description's variables.
+fn variables3(xml: &str) -> Vec<u32> {
+    let mut vrs: Vec<u32> = ["Float64", "Int32"]
+        .iter()
+        .flat_map(|tag| element_heads(xml, tag))
+        .map(|h| attribute(h, "valueReference").unwrap().parse().unwrap())
+        .collect();
+    vrs.sort_unstable();
+    vrs
+}
+
+/// `list` with each dependent's knowns sorted: for comparing two standards' lists.
+fn sorted(list: &[Declared]) -> Vec<Declared> {
+    list.iter()
+        .map(|d| {
+            let mut d = d.clone();
+            d.dependencies.sort_unstable();
+            d
+        })
+        .collect()
+}
+
+/// What the two functions answer for `vr`, the way an importer asks: the number, then
+/// buffers of that size. Nothing may be logged; element indices are 0 (scalars).
+fn answered(u: &Unit3, vr: u32) -> Vec<(u32, fmi3DependencyKind)> {
+    u.log.take();
+    let mut n = usize::MAX;
+    let s = unsafe { (u.f.fmi3GetNumberOfVariableDependencies)(u.c, vr, &mut n) };
+    assert_eq!(s, fmi3OK, "vr {vr}: {}", u.log.last());
+    let mut of_dependent = vec![usize::MAX; n];
+    let mut knowns = vec![u32::MAX; n];
+    let mut of_knowns = vec![usize::MAX; n];
+    let mut kinds = vec![-1; n];
+    let s = unsafe {
+        (u.f.fmi3GetVariableDependencies)(
+            u.c,
+            vr,
+            of_dependent.as_mut_ptr(),
+            knowns.as_mut_ptr(),
+            of_knowns.as_mut_ptr(),
+            kinds.as_mut_ptr(),
+            n,
+        )
+    };
+    assert_eq!(s, fmi3OK, "vr {vr}: {}", u.log.last());
+    assert!(u.log.take().is_empty(), "vr {vr}: a successful call logged");
+    assert!(
+        of_dependent.iter().all(|&i| i == 0),
+        "vr {vr}: {of_dependent:?}"
+    );
+    assert!(of_knowns.iter().all(|&i| i == 0), "vr {vr}: {of_knowns:?}");
+    knowns.into_iter().zip(kinds).collect()
+}
+
+/// Calls `call`, which must be refused with fmi3Error and exactly one logged error
+/// containing `expected`; returns that message.
+fn refused_once(
+    u: &Unit3,
+    what: &str,
+    expected: &str,
+    call: impl FnOnce() -> fmi3Status,
+) -> String {
+    u.log.take();
+    assert_eq!(call(), fmi3Error, "{what}");
+    let log = u.log.take();
+    assert_eq!(log.len(), 1, "{what}: {log:?}");
+    let (status, category, message) = &log[0];
+    assert_eq!(
+        (*status, category.as_str()),
+        (fmi3Error, "logStatusError"),
+        "{what}"
+    );
+    assert!(message.contains(expected), "{what}: {message}");
+    message.clone()
+}
+
+/// Both functions for `vr`, each refused with one message containing `expected`, and
+/// nothing written; returns the messages.
+fn both_refused(u: &Unit3, vr: u32, expected: &str) -> [String; 2] {
+    let mut n = 7usize;
+    let first = refused_once(u, &format!("number of vr {vr}"), expected, || unsafe {
+        (u.f.fmi3GetNumberOfVariableDependencies)(u.c, vr, &mut n)
+    });
+    assert_eq!(n, 7, "vr {vr}: nDependencies written by a refused call");
+    let (mut e, mut k, mut ek, mut kind) = ([9usize; 40], [9u32; 40], [9usize; 40], [9; 40]);
+    let second = refused_once(
+        u,
+        &format!("dependencies of vr {vr}"),
+        expected,
+        || unsafe {
+            (u.f.fmi3GetVariableDependencies)(
+                u.c,
+                vr,
+                e.as_mut_ptr(),
+                k.as_mut_ptr(),
+                ek.as_mut_ptr(),
+                kind.as_mut_ptr(),
+                40,
+            )
+        },
+    );
+    assert!(e.iter().chain(&ek).all(|&x| x == 9) && k.iter().all(|&x| x == 9));
+    assert!(kind.iter().all(|&x| x == 9), "a refused call wrote");
+    [first, second]
+}
+
+/// In the instance's current state, every dependent of `list` is answered with what
+/// `list` declares, in its order; every other variable is not a dependent, and an
+/// unknown reference is unknown.
+fn answers_are(u: &Unit3, list: &[Declared], all: &[u32], state: &str) {
+    assert!(!list.is_empty());
+    for d in list {
+        assert_eq!(answered(u, d.vr), d.dependencies, "{state}: vr {}", d.vr);
+    }
+    for &vr in all.iter().filter(|&&vr| list.iter().all(|d| d.vr != vr)) {
+        for m in both_refused(u, vr, &format!("(vr {vr}) ")) {
+            assert!(
+                m.contains(&format!("not a dependent: in state {state},")),
+                "{state}: vr {vr}: {m}"
+            );
+        }
+    }
+    for vr in [11, 99, 4242, u32::MAX] {
+        both_refused(u, vr, &format!("unknown value reference {vr}"));
+    }
+}
+
+/// The gear's FMI 3.0 <ModelStructure> (checked against the committed FMI 2.0 one) and
+/// every value reference of its variables.
+fn gear_structure() -> (Vec<Declared>, Vec<Declared>, Vec<u32>) {
+    let xml = nose_gear_shimmy::fmi::fmi3::model_description::model_description_xml().unwrap();
+    let (outputs, initial) = model_structure3(&xml);
+    let committed = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("modelDescription/modelDescription.xml"),
+    )
+    .expect("the committed FMI 2.0 model description");
+    let (outputs2, initial2) = model_structure2(&committed);
+    assert_eq!(
+        sorted(&outputs),
+        sorted(&outputs2),
+        "Outputs: FMI 3.0 vs FMI 2.0"
+    );
+    assert_eq!(
+        sorted(&initial),
+        sorted(&initial2),
+        "InitialUnknowns: FMI 3.0 vs FMI 2.0"
+    );
+    // Not trivial: some outputs depend on inputs directly, all on parameters at the start.
+    assert!(outputs.iter().any(|d| d.dependencies.len() >= 2));
+    assert!(outputs.iter().any(|d| d.dependencies.is_empty()));
+    assert!(initial.iter().any(|d| d.dependencies.len() >= 10));
+    (outputs, initial, variables3(&xml))
+}
+
+#[test]
+fn variable_dependencies_are_the_model_structures_in_every_state() {
+    let (outputs, initial, all) = gear_structure();
+    assert!(all.contains(&TIME) && all.contains(&DER_V) && all.contains(&DER_FZ));
+    let u = Unit3::gear(true);
+    // Before fmi3ExitInitializationMode: the initial dependencies.
+    answers_are(&u, &initial, &all, "Instantiated");
+    assert_eq!(u.enter(None, 0.0, None), fmi3OK);
+    answers_are(&u, &initial, &all, "InitializationMode");
+    let at_initialization = u.serialize();
+    // The declared dependencies hold whatever the tyre model (they are the union).
+    for tyre in [1, 3] {
+        assert_eq!(u.set_int(&[TYRE_MODEL], &[tyre]), fmi3OK);
+        answers_are(&u, &initial, &all, "InitializationMode");
+    }
+    assert_eq!(u.set(&[V, FZ], &[30.0, 9000.0]), fmi3OK);
+    assert_eq!(u.exit(), fmi3OK, "{}", u.log.last());
+    // After it: the runtime dependencies (ModelStructure/Output).
+    answers_are(&u, &outputs, &all, "StepMode");
+    for k in 0..10 {
+        assert_eq!(u.step(k as f64 * 1e-3, 1e-3).status, fmi3OK);
+    }
+    answers_are(&u, &outputs, &all, "StepMode");
+    // A state saved in Initialization Mode answers as Initialization Mode does.
+    let in_step_mode = u.serialize();
+    assert_eq!(u.restore(&at_initialization), fmi3OK);
+    answers_are(&u, &initial, &all, "InitializationMode");
+    assert_eq!(u.restore(&in_step_mode), fmi3OK);
+    answers_are(&u, &outputs, &all, "StepMode");
+    assert_eq!(unsafe { (u.f.fmi3Terminate)(u.c) }, fmi3OK);
+    answers_are(&u, &outputs, &all, "Terminated");
+    assert_eq!(unsafe { (u.f.fmi3Reset)(u.c) }, fmi3OK);
+    answers_are(&u, &initial, &all, "Instantiated");
+    // After a step that could not be completed (b2 = -1e12: finite-time blow-up).
+    assert_eq!(u.enter(None, 0.0, None), fmi3OK);
+    assert_eq!(u.set(&[114], &[-1e12]), fmi3OK);
+    assert_eq!(u.exit(), fmi3OK);
+    assert_eq!(u.step(0.0, 1e-3).status, fmi3Error);
+    answers_are(&u, &outputs, &all, "StepFailed");
+}
+
+#[test]
+fn variable_dependency_calls_with_bad_arguments_are_refused_with_one_message() {
+    let (outputs, initial, _) = gear_structure();
+    let u = initialised3(2, 30.0, 9000.0);
+    for k in 0..5 {
+        assert_eq!(u.step(k as f64 * 1e-3, 1e-3).status, fmi3OK);
+    }
+    let before = snapshot(&u);
+    let d = outputs.iter().max_by_key(|d| d.dependencies.len()).unwrap();
+    let (vr, n) = (d.vr, d.dependencies.len());
+    assert!(n >= 2);
+    let f = u.f;
+    let c = u.c;
+    let (mut e, mut k, mut ek, mut kind) = ([7usize; 8], [7u32; 8], [7usize; 8], [7; 8]);
+    let untouched = |e: &[usize], k: &[u32], ek: &[usize], kind: &[i32]| {
+        e.iter().chain(ek).all(|&x| x == 7)
+            && k.iter().all(|&x| x == 7)
+            && kind.iter().all(|&x| x == 7)
+    };
+    unsafe {
+        refused_once(
+            &u,
+            "NULL nDependencies",
+            "argument 'nDependencies' is NULL",
+            || (f.fmi3GetNumberOfVariableDependencies)(c, vr, null_mut()),
+        );
+        // Each buffer NULL in turn, with nDependencies > 0.
+        for (i, name) in [
+            "elementIndicesOfDependent",
+            "independents",
+            "elementIndicesOfIndependents",
+            "dependencyKinds",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let p = |j: usize, q: *mut usize| if i == j { null_mut() } else { q };
+            let ki = if i == 1 { null_mut() } else { k.as_mut_ptr() };
+            let kk = if i == 3 {
+                null_mut()
+            } else {
+                kind.as_mut_ptr()
+            };
+            refused_once(
+                &u,
+                name,
+                &format!("argument '{name}' is NULL but nDependencies = {n}"),
+                || {
+                    (f.fmi3GetVariableDependencies)(
+                        c,
+                        vr,
+                        p(0, e.as_mut_ptr()),
+                        ki,
+                        p(2, ek.as_mut_ptr()),
+                        kk,
+                        n,
+                    )
+                },
+            );
+            assert!(
+                untouched(&e, &k, &ek, &kind),
+                "{name}: a refused call wrote"
+            );
+        }
+        // nDependencies too small: refused, nothing written.
+        for small in [n - 1, 0] {
+            refused_once(
+                &u,
+                "too small",
+                &format!("nDependencies = {small} is too small: variable"),
+                || {
+                    (f.fmi3GetVariableDependencies)(
+                        c,
+                        vr,
+                        e.as_mut_ptr(),
+                        k.as_mut_ptr(),
+                        ek.as_mut_ptr(),
+                        kind.as_mut_ptr(),
+                        small,
+                    )
+                },
+            );
+            assert!(untouched(&e, &k, &ek, &kind), "a refused call wrote");
+        }
+        // With no buffers at all and nDependencies = 0 the call is refused the same way.
+        refused_once(&u, "0, NULL", "nDependencies = 0 is too small", || {
+            (f.fmi3GetVariableDependencies)(
+                c,
+                vr,
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                0,
+            )
+        });
+        // A larger buffer: the n entries are written, the rest left alone.
+        assert_eq!(
+            (f.fmi3GetVariableDependencies)(
+                c,
+                vr,
+                e.as_mut_ptr(),
+                k.as_mut_ptr(),
+                ek.as_mut_ptr(),
+                kind.as_mut_ptr(),
+                8
+            ),
+            fmi3OK
+        );
+        let written: Vec<(u32, i32)> = k[..n]
+            .iter()
+            .copied()
+            .zip(kind[..n].iter().copied())
+            .collect();
+        assert_eq!(written, d.dependencies);
+        assert!(e[..n].iter().chain(&ek[..n]).all(|&x| x == 0));
+        assert!(untouched(&e[n..], &k[n..], &ek[n..], &kind[n..]));
+        // A dependent without dependencies: nDependencies = 0 and NULL buffers are fine.
+        let none = outputs.iter().find(|d| d.dependencies.is_empty()).unwrap();
+        assert_eq!(
+            (f.fmi3GetVariableDependencies)(
+                c,
+                none.vr,
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                0
+            ),
+            fmi3OK
+        );
+        // Unknown references and variables that are not dependents.
+        both_refused(&u, 4242, "unknown value reference 4242");
+        both_refused(
+            &u,
+            V,
+            "variable 'V' (vr 0) is an input, not a dependent: in state StepMode",
+        );
+        both_refused(
+            &u,
+            TYRE_MODEL,
+            "variable 'tyreModel' (vr 100) is a parameter, not a dependent",
+        );
+        both_refused(
+            &u,
+            TIME,
+            "variable 'time' (vr 1000) is the independent variable, not a dependent",
+        );
+        both_refused(
+            &u,
+            DER_FZ,
+            "variable 'der(Fz)' (vr 1002) is an input, not a dependent",
+        );
+        // Not an instance, or an FMI 2.0 one: refused (nothing to log to).
+        let u2 = Unit::initialised("u2", 2, 30.0, 9000.0);
+        let mut m = 5usize;
+        assert_eq!(
+            (f.fmi3GetNumberOfVariableDependencies)(null_mut(), vr, &mut m),
+            fmi3Error
+        );
+        assert_eq!(
+            (f.fmi3GetNumberOfVariableDependencies)(u2.c, vr, &mut m),
+            fmi3Error
+        );
+        assert_eq!(m, 5);
+    }
+    assert_eq!(
+        snapshot(&u),
+        before,
+        "a dependency call changed the instance"
+    );
+    // The same checks in Initialization Mode, against the initial unknowns.
+    let v = Unit3::gear(true);
+    assert_eq!(v.enter(None, 0.0, None), fmi3OK);
+    let d = initial.iter().max_by_key(|d| d.dependencies.len()).unwrap();
+    let m = d.dependencies.len();
+    refused_once(
+        &v,
+        "too small in Initialization Mode",
+        &format!(
+            "nDependencies = {} is too small: variable '{}' (vr {}) has {m} dependencies now (ModelStructure/InitialUnknown",
+            m - 1,
+            nose_gear_shimmy::fmi::gear::lookup(d.vr).unwrap().name,
+            d.vr
+        ),
+        || unsafe {
+            (v.f.fmi3GetVariableDependencies)(
+                v.c,
+                d.vr,
+                e.as_mut_ptr(),
+                k.as_mut_ptr(),
+                ek.as_mut_ptr(),
+                kind.as_mut_ptr(),
+                m - 1,
+            )
+        },
+    );
+    both_refused(&v, FZ, "variable 'Fz' (vr 1) is an input, not a dependent: in state InitializationMode, before fmi3ExitInitializationMode");
+    // The instance and the importer carry on.
+    assert_eq!(answered(&u, vr), d_of(&outputs, vr));
+    assert_eq!(u.step(5e-3, 1e-3).status, fmi3OK);
+}
+
+fn d_of(list: &[Declared], vr: u32) -> Vec<(u32, fmi3DependencyKind)> {
+    list.iter()
+        .find(|d| d.vr == vr)
+        .unwrap()
+        .dependencies
+        .clone()
+}
+
+/// FMU state `bytes` with its state-machine state replaced by `code` (checksum redone).
+fn with_state_code(mut bytes: Vec<u8>, code: u8) -> Vec<u8> {
+    let header = nose_gear_shimmy::fmi::fmu_state::HEADER_LEN;
+    bytes[header] = code;
+    // FNV-1a 64 with its standard offset basis, as the envelope's checksum is.
+    let sum = nose_gear_shimmy::fmi::variables::fnv1a64(0xcbf2_9ce4_8422_2325, &bytes[header..]);
+    bytes[16..24].copy_from_slice(&sum.to_le_bytes());
+    bytes
+}
+
+#[test]
+fn variable_dependencies_are_refused_in_a_state_that_does_not_allow_them() {
+    let (outputs, _, _) = gear_structure();
+    let u = initialised3(2, 30.0, 9000.0);
+    let good = u.serialize();
+    // An FMU state holding the state-machine state Error (6): the FMU restores it, and
+    // the dependency functions are not allowed there.
+    assert_eq!(
+        u.restore(&with_state_code(good.clone(), 6)),
+        fmi3OK,
+        "{}",
+        u.log.last()
+    );
+    both_refused(
+        &u,
+        outputs[0].vr,
+        "illegal call sequence: not allowed in state Error (allowed in: Instantiated, InitializationMode, StepMode, StepFailed, Terminated)",
+    );
+    // Restoring a good state brings the answers back.
+    assert_eq!(u.restore(&good), fmi3OK);
+    assert_eq!(answered(&u, outputs[0].vr), outputs[0].dependencies);
+}
+
+#[path = "support/oscillator.rs"]
+mod oscillator;
+
+#[test]
+fn variable_dependencies_are_the_layers_for_any_model() {
+    use nose_gear_shimmy::fmi::glue3::{instantiation_token, Fmi3Functions};
+    use oscillator::Oscillator;
+    let xml =
+        nose_gear_shimmy::fmi::fmi3::model_description::model_description_xml_of::<Oscillator>()
+            .unwrap();
+    let (outputs, initial) = model_structure3(&xml);
+    let all = variables3(&xml);
+    // a depends directly on F; at the start on F and the parameters it is computed from.
+    let a = |list: &[Declared]| d_of(list, oscillator::A).len();
+    assert_eq!((a(&outputs), a(&initial)), (1, 6));
+    let token = CString::new(instantiation_token::<Oscillator>()).unwrap();
+    let u = Unit3::new(Fmi3Functions::of::<Oscillator>(), &token, true).expect("instantiated");
+    answers_are(&u, &initial, &all, "Instantiated");
+    assert_eq!(u.enter(None, 0.0, None), fmi3OK);
+    answers_are(&u, &initial, &all, "InitializationMode");
+    assert_eq!(u.exit(), fmi3OK, "{}", u.log.last());
+    answers_are(&u, &outputs, &all, "StepMode");
+    assert_eq!(u.step(0.0, 1e-2).status, fmi3OK);
+    answers_are(&u, &outputs, &all, "StepMode");
 }

@@ -7,7 +7,9 @@
 //! use ([`crate::glue`]), then calls the same [`Instance`] methods inside
 //! `catch_unwind`; what FMI 3.0 adds is the `nValues` check of array getters and
 //! setters, the merged `fmi3EnterInitializationMode`, the output arguments of
-//! `fmi3DoStep`, and the refusals of what this FMU does not provide.
+//! `fmi3DoStep`, the dependency functions (answered from
+//! [`super::dependencies`], as the model description's `<ModelStructure>`), and the
+//! refusals of what this FMU does not provide.
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
 use super::types::*;
@@ -430,6 +432,98 @@ pub unsafe extern "C" fn fmi3DoStep<M: FmuModel>(
     })
 }
 
+/// `fmi3GetNumberOfVariableDependencies`: how many knowns `valueReference` depends on
+/// now (initial dependencies before `fmi3ExitInitializationMode`, runtime ones after),
+/// as `<ModelStructure>` lists them.
+pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies<M: FmuModel>(
+    instance: fmi3Instance,
+    valueReference: fmi3ValueReference,
+    nDependencies: *mut usize,
+) -> fmi3Status {
+    const F: &str = "fmi3GetNumberOfVariableDependencies";
+    guarded_in::<M>(API, instance, F, |inst| {
+        if nDependencies.is_null() {
+            return inst.error(F, "argument 'nDependencies' is NULL");
+        }
+        match inst.variable_dependencies(F, valueReference) {
+            Ok(d) => {
+                *nDependencies = d.independents.len();
+                fmi3OK
+            }
+            Err(s) => s,
+        }
+    })
+}
+
+/// `fmi3GetVariableDependencies`: the knowns `dependent` depends on now, one entry
+/// each: element indices 0 (every variable is a scalar), the known's value reference,
+/// `fmi3Dependent` (the model description declares no `dependenciesKind`). The buffers
+/// must hold at least as many entries as `fmi3GetNumberOfVariableDependencies` gives;
+/// that many are written, and nothing when the call is refused.
+pub unsafe extern "C" fn fmi3GetVariableDependencies<M: FmuModel>(
+    instance: fmi3Instance,
+    dependent: fmi3ValueReference,
+    elementIndicesOfDependent: *mut usize,
+    independents: *mut fmi3ValueReference,
+    elementIndicesOfIndependents: *mut usize,
+    dependencyKinds: *mut fmi3DependencyKind,
+    nDependencies: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3GetVariableDependencies";
+    guarded_in::<M>(API, instance, F, |inst| {
+        if nDependencies > 0 {
+            for (null, name) in [
+                (
+                    elementIndicesOfDependent.is_null(),
+                    "elementIndicesOfDependent",
+                ),
+                (independents.is_null(), "independents"),
+                (
+                    elementIndicesOfIndependents.is_null(),
+                    "elementIndicesOfIndependents",
+                ),
+                (dependencyKinds.is_null(), "dependencyKinds"),
+            ] {
+                if null {
+                    return inst.error(
+                        F,
+                        &format!("argument '{name}' is NULL but nDependencies = {nDependencies}"),
+                    );
+                }
+            }
+        }
+        let d = match inst.variable_dependencies(F, dependent) {
+            Ok(d) => d,
+            Err(s) => return s,
+        };
+        let n = d.independents.len();
+        if nDependencies < n {
+            return inst.error(
+                F,
+                &format!(
+                    "nDependencies = {nDependencies} is too small: variable '{}' (vr {dependent}) has {n} dependencies now (ModelStructure/{}; fmi3GetNumberOfVariableDependencies gives the number); nothing was written",
+                    d.variable.name,
+                    d.phase.element()
+                ),
+            );
+        }
+        // Each buffer holds nDependencies >= n entries and is not NULL when n > 0.
+        let (Some(of_dependent), Some(knowns), Some(of_knowns), Some(kinds)) = (
+            out_slice(elementIndicesOfDependent, n),
+            out_slice(independents, n),
+            out_slice(elementIndicesOfIndependents, n),
+            out_slice(dependencyKinds, n),
+        ) else {
+            return inst.error(F, "internal inconsistency: a result buffer is NULL");
+        };
+        of_dependent.fill(0);
+        knowns.copy_from_slice(&d.independents);
+        of_knowns.fill(0);
+        kinds.fill(fmi3Dependent);
+        fmi3OK
+    })
+}
+
 /// Functions of interface types or capabilities this FMU does not provide: each
 /// exists (importers resolve every symbol), logs why and returns fmi3Error.
 macro_rules! refused {
@@ -451,8 +545,6 @@ const NO_EVENT_MODE: &str = "not provided: this FMU has no Event Mode (hasEventM
 const NO_CONFIGURATION: &str =
     "not provided: this FMU has no structural parameters, so no Configuration Mode";
 const NO_MODEL_EXCHANGE: &str = "not provided: Model Exchange is not an interface type of this FMU (this is a Co-Simulation instance)";
-const NO_DEPENDENCIES: &str =
-    "not provided: the dependencies are static and listed in modelDescription.xml (ModelStructure)";
 const NO_DIRECTIONAL: &str = "not provided (providesDirectionalDerivatives = false)";
 const NO_ADJOINT: &str = "not provided (providesAdjointDerivatives = false)";
 
@@ -469,8 +561,6 @@ refused! {
     fmi3UpdateDiscreteStates(needUpdate: Flag, terminate: Flag, nominalsChanged: Flag, valuesChanged: Flag, nextDefined: Flag, next: Out) => NO_EVENT_MODE;
     fmi3EnterConfigurationMode() => NO_CONFIGURATION;
     fmi3ExitConfigurationMode() => NO_CONFIGURATION;
-    fmi3GetNumberOfVariableDependencies(vr: Vr, n: *mut usize) => NO_DEPENDENCIES;
-    fmi3GetVariableDependencies(dependent: Vr, elements: *mut usize, independents: *mut Vr, independentElements: *mut usize, kinds: *mut fmi3DependencyKind, n: usize) => NO_DEPENDENCIES;
     fmi3GetDirectionalDerivative(unknowns: Vrs, nUnknowns: usize, knowns: Vrs, nKnowns: usize, seed: *const fmi3Float64, nSeed: usize, sensitivity: Out, nSensitivity: usize) => NO_DIRECTIONAL;
     fmi3GetAdjointDerivative(unknowns: Vrs, nUnknowns: usize, knowns: Vrs, nKnowns: usize, seed: *const fmi3Float64, nSeed: usize, sensitivity: Out, nSensitivity: usize) => NO_ADJOINT;
     fmi3EnterContinuousTimeMode() => NO_MODEL_EXCHANGE;
