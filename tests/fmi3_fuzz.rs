@@ -8,9 +8,14 @@
 //! nValues that do not match, unknown value references, NaN/Inf/denormals, wrong and
 //! huge communication points and steps, `time` and `der(<input>)` variables, random,
 //! mutated and FMI 2.0 serialized states, Reset at odd times, functions of interface
-//! types the FMU does not provide. Checked after every call:
+//! types the FMU does not provide, dependency queries (of outputs, of other variables,
+//! with buffers too small, larger or NULL). Checked after every call:
 //! - nothing panics (a panic caught at the boundary would be fmi3Fatal: a failure);
 //! - the status is the one the model allows for that call, state and arguments;
+//! - the dependencies answered are those the FMI 3.0 model description's
+//!   `<ModelStructure>` declares (read here with a scanner of its own): its
+//!   `<InitialUnknown>` elements before `fmi3ExitInitializationMode`, its `<Output>`
+//!   elements after;
 //! - the state-machine state equals the model's;
 //! - a call answered with fmi3Error changes nothing observable: the serialized instance
 //!   (FMU-state encoding of its core) is the same bytes before and after;
@@ -107,11 +112,51 @@ fn value_ok(v: &Variable, x: f64) -> bool {
         && (v.var_type != VarType::Integer || x.fract() == 0.0)
 }
 
+/// Each dependent of one list of `<ModelStructure>` with what it depends on.
+type Declared = Vec<(u32, Vec<u32>)>;
+
+/// The FMI 3.0 model description's `<ModelStructure>`: (Outputs, InitialUnknowns).
+fn model_structure() -> (Declared, Declared) {
+    let xml = nose_gear_shimmy::fmi::fmi3::model_description::model_description_xml()
+        .expect("the FMI 3.0 model description");
+    let structure = xml
+        .split("<ModelStructure>")
+        .nth(1)
+        .expect("ModelStructure");
+    // No dependenciesKind: every kind is "dependent" (no particular structure).
+    assert!(!structure.contains("dependenciesKind"));
+    let list = |tag: &str| -> Declared {
+        structure
+            .split(&format!("<{tag} "))
+            .skip(1)
+            .map(|rest| {
+                // A space before every attribute, the first one too.
+                let head = format!(" {}", rest.split('>').next().unwrap_or(""));
+                let attr = |name: &str| {
+                    head.split(&format!(" {name}=\""))
+                        .nth(1)
+                        .and_then(|s| s.split('"').next())
+                        .unwrap_or_else(|| panic!("<{tag}{head}>: no {name}"))
+                        .to_string()
+                };
+                let knowns = attr("dependencies")
+                    .split_whitespace()
+                    .map(|x| x.parse().unwrap())
+                    .collect();
+                (attr("valueReference").parse().unwrap(), knowns)
+            })
+            .collect()
+    };
+    (list("Output"), list("InitialUnknown"))
+}
+
 struct Driver {
     rng: Rng,
     trace: Vec<String>,
     saved: Vec<Vec<u8>>,
     fmi2_state: Vec<u8>,
+    outputs: Declared,
+    initial_unknowns: Declared,
 }
 
 impl Driver {
@@ -167,7 +212,7 @@ fn one_call(d: &mut Driver, u: &Unit3, m: &mut Model) -> (fmi3Status, Vec<fmi3St
     let f = u.f;
     let c = u.c;
     let s = m.s;
-    let k = d.rng.below(20);
+    let k = d.rng.below(21);
     unsafe {
         match k {
             0 => {
@@ -465,6 +510,115 @@ fn one_call(d: &mut Driver, u: &Unit3, m: &mut Model) -> (fmi3Status, Vec<fmi3St
                 let st = (f.fmi3SetBoolean)(c, &vr, 1, x.as_ptr(), 1);
                 (st, vec![fmi3Error], format!("SetBoolean([{vr}])"))
             }
+            20 => {
+                // Before fmi3ExitInitializationMode the initial unknowns, after it the
+                // outputs; allowed in every state the model has.
+                let initial = matches!(s, S::Instantiated | S::Initialization);
+                let (list, phase) = if initial {
+                    (d.initial_unknowns.clone(), "InitialUnknown")
+                } else {
+                    (d.outputs.clone(), "Output")
+                };
+                let vr = if d.rng.chance(0.7) {
+                    d.rng.pick(&list).0
+                } else {
+                    let t = *d.rng.pick(&[VarType::Real, VarType::Integer]);
+                    d.vr(t)
+                };
+                let declared = list.iter().find(|(v, _)| *v == vr).map(|(_, k)| k.clone());
+                let n = declared.as_ref().map_or(0, Vec::len);
+                if d.rng.chance(0.3) {
+                    let null = d.rng.chance(0.1);
+                    let mut count = usize::MAX;
+                    let p: *mut usize = if null { null_mut() } else { &mut count };
+                    let st = (f.fmi3GetNumberOfVariableDependencies)(c, vr, p);
+                    let mut what = format!(
+                        "GetNumberOfVariableDependencies({vr}{}) [{phase}]",
+                        if null { ", NULL" } else { "" }
+                    );
+                    let mut expect = match (&declared, null) {
+                        (Some(_), false) => vec![fmi3OK],
+                        _ => vec![fmi3Error],
+                    };
+                    if st == fmi3OK && count != n {
+                        what += &format!(": answered {count}, <{phase}> declares {n}");
+                        expect.clear();
+                    }
+                    if st != fmi3OK && count != usize::MAX {
+                        what += ": a refused call wrote nDependencies";
+                        expect.clear();
+                    }
+                    (st, expect, what)
+                } else {
+                    // A buffer of the declared size, too small, larger, or none.
+                    let size = match d.rng.below(6) {
+                        0 => n.saturating_sub(1),
+                        1 => n + 2,
+                        2 => 0,
+                        _ => n,
+                    };
+                    let missing = d.rng.chance(0.1).then(|| d.rng.below(4));
+                    let mut e = vec![usize::MAX; size];
+                    let mut k = vec![u32::MAX; size];
+                    let mut ek = vec![usize::MAX; size];
+                    let mut kinds = vec![-1; size];
+                    let st = (f.fmi3GetVariableDependencies)(
+                        c,
+                        vr,
+                        if missing == Some(0) {
+                            null_mut()
+                        } else {
+                            e.as_mut_ptr()
+                        },
+                        if missing == Some(1) {
+                            null_mut()
+                        } else {
+                            k.as_mut_ptr()
+                        },
+                        if missing == Some(2) {
+                            null_mut()
+                        } else {
+                            ek.as_mut_ptr()
+                        },
+                        if missing == Some(3) {
+                            null_mut()
+                        } else {
+                            kinds.as_mut_ptr()
+                        },
+                        size,
+                    );
+                    let args = size >= n && (missing.is_none() || size == 0);
+                    let mut what = format!(
+                        "GetVariableDependencies({vr}, size {size}{}) [{phase}]",
+                        missing.map_or(String::new(), |i| format!(", buffer {i} NULL"))
+                    );
+                    let mut expect = if declared.is_some() && args {
+                        vec![fmi3OK]
+                    } else {
+                        vec![fmi3Error]
+                    };
+                    // What was written: the declared entries, then nothing.
+                    let written = if st == fmi3OK { n } else { 0 };
+                    let entries_ok = declared
+                        .as_ref()
+                        .is_none_or(|known| written == 0 || k[..written] == known[..written])
+                        && e[..written].iter().chain(&ek[..written]).all(|&x| x == 0)
+                        && kinds[..written].iter().all(|&x| x == fmi3Dependent);
+                    let rest_untouched = e[written..]
+                        .iter()
+                        .chain(&ek[written..])
+                        .all(|&x| x == usize::MAX)
+                        && k[written..].iter().all(|&x| x == u32::MAX)
+                        && kinds[written..].iter().all(|&x| x == -1);
+                    if !(entries_ok && rest_untouched) {
+                        what += &format!(
+                            ": wrote {k:?} {kinds:?} {e:?} {ek:?}, <{phase}> declares {declared:?}"
+                        );
+                        expect.clear();
+                    }
+                    (st, expect, what)
+                }
+            }
             _ => {
                 let names = [std::ffi::CString::new(*d.rng.pick(&[
                     "logEvents",
@@ -500,6 +654,7 @@ fn run_sequence(
     seed: u64,
     calls: usize,
     fmi2_state: &[u8],
+    structure: &(Declared, Declared),
     reached: &mut Reached,
 ) -> Result<(), String> {
     let mut d = Driver {
@@ -507,6 +662,8 @@ fn run_sequence(
         trace: Vec::new(),
         saved: Vec::new(),
         fmi2_state: fmi2_state.to_vec(),
+        outputs: structure.0.clone(),
+        initial_unknowns: structure.1.clone(),
     };
     let u = Unit3::gear(true);
     let mut m = Model {
@@ -595,9 +752,12 @@ fn random_call_sequences_follow_the_fmi3_state_machine() {
     let base: u64 = env_or("FMI3_FUZZ_SEED", 0x3f3f_0003);
     let fmi2 = Unit::initialised("fmi2", 2, 30.0, 9000.0);
     let fmi2_state = fmi2.serialized();
+    let structure = model_structure();
+    assert!(!structure.0.is_empty() && !structure.1.is_empty());
     let mut r = Reached::default();
     for i in 0..iterations {
-        match run_sequence(base.wrapping_add(i as u64), calls, &fmi2_state, &mut r) {
+        let seed = base.wrapping_add(i as u64);
+        match run_sequence(seed, calls, &fmi2_state, &structure, &mut r) {
             Ok(()) => {}
             Err(e) => panic!(
                 "{e}\nreplay: FMI3_FUZZ_SEED={} FMI3_FUZZ_ITERATIONS=1",
