@@ -17,6 +17,17 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 
+step "Debian's libtbb12, which ecospy's native library links (tests/python/test_ecos.py)"
+if ! .venv/bin/python -c 'import ctypes; ctypes.CDLL("libtbb.so.12")' 2>/dev/null; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libtbb12 >/dev/null
+    else
+        echo "tests/run_all.sh: the ecos tests need Debian's libtbb12: apt-get install libtbb12" >&2
+        exit 1
+    fi
+fi
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
