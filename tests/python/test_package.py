@@ -451,3 +451,56 @@ def test_the_installed_wheel_needs_at_most_glibc_2_17_and_says_so():
     tags = [line.split(":", 1)[1].strip() for line in wheel.splitlines() if line.startswith("Tag:")]
     assert tags and all(re.fullmatch(r"cp39-abi3-manylinux_2_17_x86_64|cp39-abi3-manylinux2014_x86_64", t)
                         for t in tags), tags
+
+
+# --- a study's margin and sensitivity ---------------------------------------------------------
+
+# A speed range that cuts through the onsets: cases stable throughout it, cases already
+# unstable at its low end, and cases with an onset in it.
+MARGIN_CLI = ["study", "--vary", "sigma=0.15:0.45", "--vary", "cvs=6e5:1.6e6", "--vary", "c=0:40",
+              "--samples", "300", "--seed", "3", "--from", "17", "--to", "20"]
+MARGIN_STUDY = dict(vary={"sigma": (0.15, 0.45), "cvs": (6e5, 1.6e6), "c": (0, 40)}, samples=300,
+                    seed=3, speed_from=17, speed_to=20)
+
+
+def test_margin_and_sensitivity_are_what_the_cli_prints(shimmy, tmp_path):
+    import re
+    r = run_cli(shimmy, *MARGIN_CLI, "--limit", "18.5", "--out", str(tmp_path / "s.csv"))
+    m = re.search(r"onset below 18\.5 m/s: (\d+) of (\d+) cases, fraction ([0-9.]+), "
+                  r"95 % Wilson interval \[([0-9.]+), ([0-9.]+)\]", r.stderr)
+    s = re.search(r"sensitivity \(SRRC of onset on the varied parameters, (\d+) cases, "
+                  r"R² = ([0-9.]+)\): (.*)", r.stderr)
+    assert m and s, r.stderr
+    results = ngs.study(**MARGIN_STUDY)
+    assert {"ok", "no_onset", "unstable"} <= set(results["status"])
+    for table in (results, ngs.study(**MARGIN_STUDY, output="csv"), ngs.study(**MARGIN_STUDY, output="frame")):
+        margin = ngs.margin(table, 18.5)
+        assert (margin["below"], margin["cases"]) == (int(m[1]), int(m[2]))
+        assert [f"{margin['fraction']:.4f}", *(f"{x:.4f}" for x in margin["wilson_95"])] == [m[3], m[4], m[5]]
+        ranking = ngs.sensitivity(table)
+        assert ranking["cases"] == int(s[1]) and f"{ranking['r2']:.4f}" == s[2]
+        assert ", ".join(f"{k} {v:+.4f}" for k, v in ranking["srrc"].items()) == s[3].strip()
+
+
+def test_the_margin_of_a_study_run_in_chunks_is_the_margin_of_the_whole():
+    # As nose_gear_shimmy.distributed assembles a study: chunks of consecutive cases, each
+    # run with its first case's number, their columns joined in case order.
+    cases = ngs.design_cases(vary=MARGIN_STUDY["vary"], samples=300, seed=3)
+    whole = ngs.study(cases, speed_from=17, speed_to=20)
+    halves = []
+    for lo, hi in ((0, 130), (130, 300)):
+        part = [{name: values[i] for name, values in cases.items()} for i in range(lo, hi)]
+        halves.append(ngs.study(part, speed_from=17, speed_to=20, first_case=lo + 1))
+    joined = {name: (halves[0][name] + halves[1][name] if isinstance(halves[0][name], list)
+                     else np.concatenate([halves[0][name], halves[1][name]])) for name in whole}
+    assert ngs.margin(joined, 18.5) == ngs.margin(whole, 18.5)
+    assert ngs.sensitivity(joined) == ngs.sensitivity(whole)
+
+
+def test_margin_and_sensitivity_refuse_what_is_not_a_study_table():
+    with pytest.raises(ValueError, match="not a table of study"):
+        ngs.margin({"time": np.zeros(3)}, 20)
+    with pytest.raises(ValueError, match="no parameter is varied"):
+        ngs.sensitivity(ngs.study([{"sigma": 0.3}, {"sigma": 0.3}, {"sigma": 0.3}]))
+    with pytest.raises(ValueError, match="limit must be a finite number"):
+        ngs.margin(ngs.study(**MARGIN_STUDY), float("nan"))

@@ -630,6 +630,18 @@ impl Onset {
     }
 }
 
+/// [`Onset::rank_value`] of a row of the results table ([`results_csv`]): its
+/// `onset_speed` when the cell has one, −∞ for `unstable`, +∞ for `no_onset`, None
+/// otherwise (invalid, or failed before the onset was known).
+pub fn rank_of_row(onset_speed: Option<f64>, status: &str) -> Option<f64> {
+    match (onset_speed, status) {
+        (Some(v), _) => Some(v),
+        (None, "unstable") => Some(f64::NEG_INFINITY),
+        (None, "no_onset") => Some(f64::INFINITY),
+        _ => None,
+    }
+}
+
 /// The result of one case.
 #[derive(Debug, Clone)]
 pub struct CaseResult {
@@ -956,10 +968,13 @@ pub struct Exceedance {
 
 /// The fraction of cases with onset below `limit` (which must lie in the speed range).
 pub fn exceedance(results: &[CaseResult], limit: f64) -> Exceedance {
-    let values: Vec<f64> = results
-        .iter()
-        .filter_map(|r| r.onset.rank_value())
-        .collect();
+    let ranks: Vec<Option<f64>> = results.iter().map(|r| r.onset.rank_value()).collect();
+    exceedance_of_ranks(&ranks, limit)
+}
+
+/// [`exceedance`] from each case's [`Onset::rank_value`] (None: not placed).
+pub fn exceedance_of_ranks(ranks: &[Option<f64>], limit: f64) -> Exceedance {
+    let values: Vec<f64> = ranks.iter().flatten().copied().collect();
     let below = values.iter().filter(|&&v| v < limit).count();
     let n = values.len();
     Exceedance {
@@ -1064,9 +1079,14 @@ pub struct Sensitivity {
 /// The varied parameters: a design's axes, or a table's columns that take more than
 /// one value.
 pub fn varied_columns(set: &CaseSet, results: &[CaseResult]) -> Vec<usize> {
-    (0..set.columns.len())
+    let inputs: Vec<&[f64]> = results.iter().map(|r| r.inputs.as_slice()).collect();
+    varied_of(set.columns.len(), &inputs)
+}
+
+fn varied_of(columns: usize, inputs: &[&[f64]]) -> Vec<usize> {
+    (0..columns)
         .filter(|&j| {
-            let mut values = results.iter().map(|r| r.inputs[j]);
+            let mut values = inputs.iter().map(|row| row[j]);
             match values.next() {
                 Some(first) => values.any(|v| v != first),
                 None => false,
@@ -1079,25 +1099,39 @@ pub fn varied_columns(set: &CaseSet, results: &[CaseResult]) -> Vec<usize> {
 /// placed (an onset in the range, or stable or unstable throughout it: these enter
 /// with the highest or lowest rank).
 pub fn sensitivity(set: &CaseSet, results: &[CaseResult]) -> Result<Sensitivity, AnalysisError> {
-    let placed: Vec<&CaseResult> = results
-        .iter()
-        .filter(|r| r.onset.rank_value().is_some())
-        .collect();
-    let varied = varied_columns(set, results);
+    let inputs: Vec<&[f64]> = results.iter().map(|r| r.inputs.as_slice()).collect();
+    let ranks: Vec<Option<f64>> = results.iter().map(|r| r.onset.rank_value()).collect();
+    sensitivity_of_ranks(&set.columns, &inputs, &ranks)
+}
+
+/// [`sensitivity`] from the parameter columns, each case's values of them, and each
+/// case's [`Onset::rank_value`].
+pub fn sensitivity_of_ranks(
+    columns: &[String],
+    inputs: &[&[f64]],
+    ranks: &[Option<f64>],
+) -> Result<Sensitivity, AnalysisError> {
+    if inputs.len() != ranks.len() || inputs.iter().any(|row| row.len() != columns.len()) {
+        return Err(AnalysisError::Invalid(
+            "every case needs a value of each column and a rank".into(),
+        ));
+    }
+    let placed: Vec<usize> = (0..ranks.len()).filter(|&i| ranks[i].is_some()).collect();
+    let varied = varied_of(columns.len(), inputs);
     if varied.is_empty() {
         return Err(AnalysisError::Invalid("no parameter is varied".into()));
     }
-    let y: Vec<f64> = placed.iter().filter_map(|r| r.onset.rank_value()).collect();
+    let y: Vec<f64> = placed.iter().filter_map(|&i| ranks[i]).collect();
     let x: Vec<Vec<f64>> = varied
         .iter()
-        .map(|&j| placed.iter().map(|r| r.inputs[j]).collect())
+        .map(|&j| placed.iter().map(|&i| inputs[i][j]).collect())
         .collect();
     let (beta, r2) = srrc(&x, &y)?;
     let mut ranking: Vec<(String, f64)> = varied
         .iter()
         .zip(beta)
         .filter(|(_, b)| b.is_finite())
-        .map(|(&j, b)| (set.columns[j].clone(), b))
+        .map(|(&j, b)| (columns[j].clone(), b))
         .collect();
     ranking.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
     Ok(Sensitivity {

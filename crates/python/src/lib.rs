@@ -23,8 +23,9 @@ use shimmy_analysis::branch::{bifurcation_diagram, Options};
 use shimmy_analysis::onset_curve::onset_curve as continue_onset;
 use shimmy_analysis::output::{diagram_csv, onset_csv, sweep_csv};
 use shimmy_analysis::study::{
-    cases_from_csv, cases_from_design, results_csv, run_study, Axis, Case, CaseSet, Design,
-    Sampling, Source, StudyOptions, MAX_CASES, TYRE_COLUMN,
+    cases_from_csv, cases_from_design, exceedance_of_ranks, rank_of_row, results_csv, run_study,
+    sensitivity_of_ranks, Axis, Case, CaseSet, Design, Sampling, Source, StudyOptions, MAX_CASES,
+    TYRE_COLUMN,
 };
 use shimmy_analysis::sweep::{speed_grid, sweep, SweepSettings};
 use shimmy_analysis::{check_speed_range, AnalysisError};
@@ -946,6 +947,60 @@ fn read_cases(path: std::path::PathBuf) -> PyResult<CaseRows> {
     Ok((columns, rows))
 }
 
+/// What `shimmy study` prints under its table, from the table's columns: the parameter
+/// columns (`inputs`, one row per case), `onset_speed` (NaN: an empty cell) and `status`.
+/// `limit`: the fraction of cases with onset below it and its 95 % Wilson interval
+/// (`--limit`); always the SRRC sensitivity ranking, or why there is none. The same
+/// functions as the command line, on the numbers of its CSV.
+#[pyfunction]
+#[pyo3(signature = (columns, inputs, onset_speed, status, limit))]
+fn study_statistics<'py>(
+    py: Python<'py>,
+    columns: Vec<String>,
+    inputs: Vec<Vec<f64>>,
+    onset_speed: Vec<f64>,
+    status: Vec<String>,
+    limit: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if onset_speed.len() != inputs.len() || status.len() != inputs.len() {
+        return Err(PyValueError::new_err(format!(
+            "results: {} rows of inputs, {} onset speeds and {} statuses",
+            inputs.len(),
+            onset_speed.len(),
+            status.len()
+        )));
+    }
+    let ranks: Vec<Option<f64>> = onset_speed
+        .iter()
+        .zip(&status)
+        .map(|(&v, s)| rank_of_row((!v.is_nan()).then_some(v), s))
+        .collect();
+    let out = PyDict::new(py);
+    if let Some(limit) = limit {
+        let limit = finite("limit", limit)?;
+        let e = exceedance_of_ranks(&ranks, limit);
+        let margin = PyDict::new(py);
+        margin.set_item("limit", e.limit)?;
+        margin.set_item("cases", e.cases)?;
+        margin.set_item("below", e.below)?;
+        margin.set_item("fraction", e.fraction)?;
+        margin.set_item("wilson_95", e.interval)?;
+        out.set_item("margin", margin)?;
+    }
+    let rows: Vec<&[f64]> = inputs.iter().map(Vec::as_slice).collect();
+    match sensitivity_of_ranks(&columns, &rows, &ranks) {
+        Ok(s) => {
+            let sensitivity = PyDict::new(py);
+            sensitivity.set_item("srrc", s.ranking)?;
+            sensitivity.set_item("r2", s.r2)?;
+            sensitivity.set_item("cases", s.cases)?;
+            out.set_item("sensitivity", sensitivity)?;
+        }
+        Err(e) => out.set_item("no_sensitivity", e.to_string())?,
+    }
+    Ok(out)
+}
+
 /// The tyre models' names (`--tyre`) and their `tyreModel` codes.
 #[pyfunction]
 fn tyre_models(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -982,6 +1037,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design_cases, m)?)?;
     m.add_function(wrap_pyfunction!(parse_table, m)?)?;
     m.add_function(wrap_pyfunction!(read_cases, m)?)?;
+    m.add_function(wrap_pyfunction!(study_statistics, m)?)?;
     m.add_function(wrap_pyfunction!(tyre_models, m)?)?;
     m.add_function(wrap_pyfunction!(parameter_table, m)?)?;
     Ok(())

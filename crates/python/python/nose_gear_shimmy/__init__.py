@@ -9,7 +9,9 @@ models and the same numbers to the last bit:
 - :func:`bifurcation`: limit-cycle amplitude against speed (``shimmy bifurcation``);
 - :func:`onset_curve`: onset speed against one parameter (``shimmy onset-curve``);
 - :func:`study`: onset of many cases, on all cores (``shimmy study``);
-- :func:`design_cases`: the cases of a sampling design, drawn as ``shimmy study`` draws them.
+- :func:`design_cases`: the cases of a sampling design, drawn as ``shimmy study`` draws them;
+- :func:`margin` and :func:`sensitivity`: a study's fraction of cases with onset below a
+  limit (``--limit``, with its Wilson interval) and its SRRC ranking.
 
 Every function takes ``tyre=`` (``"somieski"``, ``"von-schlippe"``, ``"magic-formula"`` or
 a ``tyreModel`` code) and ``set=`` (a dict of parameter values by FMU name, applied in
@@ -42,8 +44,10 @@ __all__ = [
     "bifurcation",
     "design_cases",
     "hopf",
+    "margin",
     "onset_curve",
     "parameters",
+    "sensitivity",
     "simulate",
     "study",
     "tyre_models",
@@ -519,3 +523,64 @@ def study(
         output == "csv",
     )
     return _table("study", raw, output)
+
+
+def _study_columns(results: Any) -> Tuple[List[str], List[List[float]], List[float], List[str]]:
+    """A study table's parameter columns (those between ``tyre`` and ``onset_speed``),
+    their values by case, the onset speeds (NaN for an empty cell) and the statuses."""
+    if isinstance(results, str):
+        results = table_from_csv("study", results)
+    if hasattr(results, "columns") and hasattr(results, "to_numpy"):  # a DataFrame
+        names = [str(n) for n in results.columns]
+        column = lambda n: results[n].to_numpy()  # noqa: E731
+    elif isinstance(results, Mapping):
+        names = [str(n) for n in results]
+        column = lambda n: results[n]  # noqa: E731
+    else:
+        raise ValueError("results: give the table study() returned (dict, DataFrame or CSV text)")
+    if "tyre" not in names or "onset_speed" not in names or "status" not in names:
+        raise ValueError("results: not a table of study() (no tyre, onset_speed or status column)")
+    parameters = names[names.index("tyre") + 1:names.index("onset_speed")]
+    n = len(column("status"))
+    values = [np.asarray(column(p), dtype=np.float64) for p in parameters]
+    inputs = [[float(v[i]) for v in values] for i in range(n)]
+    onset = [float(v) for v in np.asarray(column("onset_speed"), dtype=np.float64)]
+    status = [str(s) for s in column("status")]
+    return parameters, inputs, onset, status
+
+
+def margin(results: Any, limit: float) -> Dict[str, Any]:
+    """The fraction of a study's cases whose shimmy onset lies below ``limit`` (m/s), as
+    ``shimmy study --limit`` prints it.
+
+    ``results`` is the table :func:`study` returned (dict, DataFrame or CSV text; also one
+    assembled from chunks, as :func:`nose_gear_shimmy.distributed.study` does). Cases
+    stable over the whole speed range count as above the limit, cases already unstable at
+    its low end as below; invalid cases, and failed ones whose onset is unknown, are left
+    out.
+
+    Returns:
+        ``{"limit", "cases", "below", "fraction", "wilson_95": (low, high)}``, the last the
+        95 % Wilson score interval of the fraction.
+    """
+    columns, inputs, onset, status = _study_columns(results)
+    return dict(_native.study_statistics(columns, inputs, onset, status, _num("limit", limit))["margin"])
+
+
+def sensitivity(results: Any) -> Dict[str, Any]:
+    """Which varied parameters the shimmy onset depends on most, as ``shimmy study`` prints
+    it: the standardised rank-regression coefficients (SRRC) of the onset speed on the
+    parameters that take more than one value, over the cases whose onset is placed.
+
+    Returns:
+        ``{"srrc": {parameter: coefficient}, "r2", "cases"}``, largest ``|SRRC|`` first.
+
+    Raises:
+        ValueError: no parameter varies, the onset is the same everywhere, or too few cases.
+    """
+    columns, inputs, onset, status = _study_columns(results)
+    stats = _native.study_statistics(columns, inputs, onset, status, None)
+    if "no_sensitivity" in stats:
+        raise ValueError(f"no sensitivity ranking: {stats['no_sensitivity']}")
+    s = stats["sensitivity"]
+    return {"srrc": dict(s["srrc"]), "r2": s["r2"], "cases": s["cases"]}
