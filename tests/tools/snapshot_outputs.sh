@@ -22,6 +22,10 @@ run simulate_somieski    simulate --speed 30 --duration 1 --csv "$OUT/simulate_s
 run simulate_vs          simulate --tyre von-schlippe --speed 25 --duration 1 --csv "$OUT/simulate_vs.csv"
 run simulate_ramp        simulate --speed-ramp 10:40 --duration 3 --csv "$OUT/simulate_ramp.csv"
 run simulate_vs_k2       simulate --tyre von-schlippe --set vonSchlippeKinematics=2 --speed 50 --duration 0.5 --csv "$OUT/simulate_vs_k2.csv"
+run simulate_mf          simulate --tyre magic-formula --speed 30 --duration 1 --csv "$OUT/simulate_mf.csv"
+run simulate_mf_ey       simulate --tyre magic-formula --set mfEy=-0.5 --set mfEz=0.3 --speed-ramp 15:35 --duration 1 --csv "$OUT/simulate_mf_ey.csv"
+run hopf_mf              hopf --tyre magic-formula --json
+run bifurcation_mf       bifurcation --tyre magic-formula --from 5 --to 60 --csv "$OUT/bifurcation_mf.csv"
 run hopf_somieski        hopf --json
 run hopf_vs              hopf --tyre von-schlippe --json
 run hopf_linear          hopf --set b1=1e5 --set b2=0 --set b3=0 --json

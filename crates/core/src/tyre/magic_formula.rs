@@ -42,8 +42,15 @@ type Jet = [f64; 4];
 impl Curve {
     fn value(&self, x: f64) -> f64 {
         let bx = self.stiffness * x;
-        let phase = self.shape * atan(bx - self.curvature * (bx - atan(bx)));
-        self.peak_per_load * sin(phase)
+        // With no curvature (E = 0, the default) the inner arctangent is multiplied by
+        // zero: for finite x, bx − 0·(bx − arctan bx) is bx to the bit, so it is not
+        // computed (it was a third of the model's time).
+        let v = if self.curvature == 0.0 && self.curvature.is_sign_positive() {
+            bx
+        } else {
+            bx - self.curvature * (bx - atan(bx))
+        };
+        self.peak_per_load * sin(self.shape * atan(v))
     }
 
     /// The value and derivatives in x, by the chain rule through each stage (Faà di
