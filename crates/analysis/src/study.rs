@@ -19,6 +19,7 @@ use super::branch::{cycle_at_speed, Options};
 use super::plot::{self, LegendAt, LineStyle, Panel, PALETTE};
 use super::{check_speed_range, AnalysisError, MAX_SPEED};
 use nalgebra::{DMatrix, DVector};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -1227,6 +1228,64 @@ fn save_png(
     result.map_err(|e| AnalysisError::Io(format!("cannot draw {}: {e}", path.display())))
 }
 
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Tick labels, axis titles and a light grid, as the distribution panels draw them.
+fn draw_gridded_axes(chart: &mut Chart, x_desc: &str, y_desc: &str) -> Result<(), String> {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FONT, 16))
+        .axis_desc_style((FONT, 18))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .light_line_style(WHITE)
+        .bold_line_style(GRID_LINE)
+        .draw()
+        .map_err(draw_err)
+}
+
+/// The limit speed as a dashed vertical line from y0 to y1, with its legend entry.
+fn draw_limit_line<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    limit: f64,
+    (y0, y1): (f64, f64),
+) -> Result<(), String> {
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(limit, y0), (limit, y1)],
+            10,
+            7,
+            PALETTE[1].stroke_width(3),
+        ))
+        .map_err(draw_err)?
+        .label(format!("limit {} m/s", tick(limit)))
+        .legend(|(x, y)| {
+            let style = PALETTE[1].stroke_width(3);
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (11, 0)], style)
+                + PathElement::new(vec![(17, 0), (28, 0)], style)
+        });
+    Ok(())
+}
+
+/// The legend of the series drawn so far, in a boxed panel at `position`.
+fn draw_legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 16))
+        .draw()
+        .map_err(draw_err)
+}
+
 fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     let span = if hi > lo { hi - lo } else { lo.abs().max(1.0) };
     (lo - frac * span, hi + frac * span)
@@ -1309,18 +1368,7 @@ fn draw_distribution(
         .y_label_area_size(80)
         .build_cartesian_2d(hx0..hx1, 0.0..ymax)
         .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("onset speed V (m/s)")
-        .y_desc("cases")
-        .label_style((FONT, 16))
-        .axis_desc_style((FONT, 18))
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .light_line_style(WHITE)
-        .bold_line_style(GRID_LINE)
-        .draw()
-        .map_err(draw_err)?;
+    draw_gridded_axes(&mut chart, "onset speed V (m/s)", "cases")?;
     let fill = PALETTE[0].mix(0.75);
     chart
         .draw_series(counts.iter().enumerate().map(|(k, &c)| {
@@ -1340,30 +1388,9 @@ fn draw_distribution(
         }))
         .map_err(draw_err)?;
     if let Some(l) = limit {
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(l.limit, 0.0), (l.limit, ymax)],
-                10,
-                7,
-                PALETTE[1].stroke_width(3),
-            ))
-            .map_err(draw_err)?
-            .label(format!("limit {} m/s", tick(l.limit)))
-            .legend(|(x, y)| {
-                let style = PALETTE[1].stroke_width(3);
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (11, 0)], style)
-                    + PathElement::new(vec![(17, 0), (28, 0)], style)
-            });
+        draw_limit_line(&mut chart, l.limit, (0.0, ymax))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 16))
-        .draw()
-        .map_err(draw_err)?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
 
     // Empirical CDF over every placed case: the unstable ones (onset below the range)
     // from the start, the stable ones (above it) never.
@@ -1379,18 +1406,11 @@ fn draw_distribution(
         .y_label_area_size(80)
         .build_cartesian_2d(hx0..hx1, 0.0..1.0)
         .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("onset speed V (m/s)")
-        .y_desc("fraction with onset <= V")
-        .label_style((FONT, 16))
-        .axis_desc_style((FONT, 18))
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .light_line_style(WHITE)
-        .bold_line_style(GRID_LINE)
-        .draw()
-        .map_err(draw_err)?;
+    draw_gridded_axes(
+        &mut chart,
+        "onset speed V (m/s)",
+        "fraction with onset <= V",
+    )?;
     let n = placed.max(1) as f64;
     let mut steps = vec![(hx0, below as f64 / n)];
     for (i, &v) in onsets.iter().enumerate() {
@@ -1404,21 +1424,7 @@ fn draw_distribution(
         .label("empirical CDF")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 28, y)], PALETTE[0].stroke_width(3)));
     if let Some(l) = limit {
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(l.limit, 0.0), (l.limit, 1.0)],
-                10,
-                7,
-                PALETTE[1].stroke_width(3),
-            ))
-            .map_err(draw_err)?
-            .label(format!("limit {} m/s", tick(l.limit)))
-            .legend(|(x, y)| {
-                let style = PALETTE[1].stroke_width(3);
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (11, 0)], style)
-                    + PathElement::new(vec![(17, 0), (28, 0)], style)
-            });
+        draw_limit_line(&mut chart, l.limit, (0.0, 1.0))?;
         let (ci_lo, ci_hi) = l.interval;
         let cap = (hx1 - hx0) * 0.008;
         let bar = PALETTE[2].stroke_width(3);
@@ -1445,14 +1451,7 @@ fn draw_distribution(
             )))
             .map_err(draw_err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 16))
-        .draw()
-        .map_err(draw_err)?;
+    draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     Ok(())
 }
 
@@ -1631,14 +1630,7 @@ fn draw_map(
             .label(format!("stability boundary: onset = {} m/s", tick(limit)))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 28, y)], style));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 16))
-        .draw()
-        .map_err(draw_err)?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
 
     // Colour bar.
     let mut bar = ChartBuilder::on(&bar_area)
