@@ -341,12 +341,14 @@ pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     out
 }
 
-fn format_tick(v: f64) -> String {
+/// A tick label: at most three decimals, trailing zeros dropped, scientific outside
+/// [10⁻³, 10⁵).
+pub(crate) fn format_tick(v: f64) -> String {
     // Tick positions are computed in floating point: a rounding residue is zero.
     if v.abs() < 1e-9 {
         return "0".into();
     }
-    if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
+    if v.abs() >= 1e5 || v.abs() < 1e-3 {
         let s = format!("{v:.3e}");
         // 1.500e6 -> 1.5e6
         if let Some((m, e)) = s.split_once('e') {
@@ -355,13 +357,9 @@ fn format_tick(v: f64) -> String {
         }
         return s;
     }
+    // |v| >= 1e-3 here, so three decimals never round it to "-0".
     let s = format!("{v:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
-    }
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// Writes the panels (stacked vertically) to `path`: SVG or PNG by its extension.
@@ -414,4 +412,30 @@ pub fn save(
         }
     };
     result.map_err(|e| AnalysisError::Io(format!("cannot draw {}: {e}", path.display())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_tick;
+
+    #[test]
+    fn tick_labels_follow_their_rules() {
+        for (v, text) in [
+            (0.0, "0"),
+            (-0.0, "0"),
+            (3e-10, "0"),
+            (0.5, "0.5"),
+            (12.345, "12.345"),
+            (12.3456, "12.346"),
+            (-2.5, "-2.5"),
+            (-0.001, "-0.001"),
+            (0.0005, "5e-4"),
+            (-0.00025, "-2.5e-4"),
+            (1e5, "1e5"),
+            (150_000.0, "1.5e5"),
+            (99_999.0, "99999"),
+        ] {
+            assert_eq!(format_tick(v), text, "{v}");
+        }
+    }
 }

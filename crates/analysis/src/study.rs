@@ -16,7 +16,7 @@
 //!   two-parameter grid, the sensitivity ranking).
 
 use super::branch::{cycle_at_speed, Options};
-use super::plot::{self, LegendAt, LineStyle, Panel, PALETTE};
+use super::plot::{self, format_tick as tick, LegendAt, LineStyle, Panel, PALETTE};
 use super::{check_speed_range, AnalysisError, MAX_SPEED};
 use nalgebra::{DMatrix, DVector};
 use plotters::coord::types::RangedCoordf64;
@@ -1157,22 +1157,6 @@ fn register_font() {
 
 fn draw_err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
-}
-
-fn tick(v: f64) -> String {
-    if v.abs() < 1e-9 {
-        return "0".into();
-    }
-    if v.abs() >= 1e5 || v.abs() < 1e-3 {
-        let s = format!("{v:.3e}");
-        if let Some((m, e)) = s.split_once('e') {
-            let m = m.trim_end_matches('0').trim_end_matches('.');
-            return format!("{m}e{e}");
-        }
-        return s;
-    }
-    let s = format!("{v:.3}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 fn axis_label(name: &str) -> String {
