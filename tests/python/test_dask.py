@@ -13,8 +13,8 @@ import pytest
 
 from conftest import ROOT
 
-distributed = pytest.importorskip("distributed")
-ngs = pytest.importorskip("nose_gear_shimmy")
+import distributed  # noqa: E402  (pinned in requirements.txt: a missing one fails the run, not skips it)
+import nose_gear_shimmy as ngs  # noqa: E402
 from nose_gear_shimmy import distributed as ngd  # noqa: E402
 
 
@@ -67,7 +67,7 @@ def test_a_distributed_study_equals_the_local_run(client):
 
 
 def test_a_distributed_study_of_a_case_file_equals_the_local_run(client, tmp_path):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     cases = tmp_path / "cases.csv"
     cases.write_text(
         "# a comment line\ntyre,sigma,c\nsomieski,0.3,\nvon-schlippe,0.25,5\n2,,8\n"

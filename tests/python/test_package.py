@@ -126,7 +126,7 @@ def test_simulate_equals_the_cli_to_the_last_bit(shimmy, tmp_path, cli, kwargs):
 
 
 def test_simulate_as_a_data_frame():
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     arrays = ngs.simulate(speed=30, duration=0.2)
     frame = ngs.simulate(speed=30, duration=0.2, output="frame")
     assert isinstance(frame, pd.DataFrame)
@@ -232,7 +232,7 @@ somieski,-1,,
 
 
 def test_study_of_a_table_equals_the_cli_csv(shimmy, tmp_path):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     cases = tmp_path / "cases.csv"
     cases.write_text(CASES_CSV)
     out = tmp_path / "s.csv"
