@@ -364,8 +364,9 @@ fn wrap(angle: f64) -> f64 {
 /// λ³ + c₂λ² + c₁λ + c₀: the sign changes along the Routh array's first column
 /// (1, c₂, c₁ − c₀/c₂, c₀). None when an entry of that column is zero, or so small against
 /// the terms it is the difference of that rounding could have set its sign: a root on or
-/// next to the imaginary axis, where the eigenvalues decide. A tenth of the cost of the
-/// eigenvalues, which were most of a scan point's work.
+/// next to the imaginary axis, where the eigenvalues decide. A few dozen operations
+/// where nalgebra's eigenvalues of A took about 3400 instructions, most of a scan point's
+/// work (callgrind).
 pub fn routh_hurwitz_unstable(a: &[[f64; 3]; 3]) -> Option<usize> {
     let c2 = -(a[0][0] + a[1][1] + a[2][2]);
     let minors = [
