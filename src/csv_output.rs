@@ -6,20 +6,9 @@
 //! a second thread while the next samples are computed (`cargo bench --bench
 //! simulate_output` prints both ratios).
 
-use crate::outputs::OutputId;
-use crate::time_history::{RunError, Sample};
+use crate::time_history::{RunError, Sample, COLUMNS};
 use std::io::{self, Write};
 use std::sync::mpsc;
-
-/// The outputs in the CSV, after the time (the command line's published columns).
-const COLUMNS: [OutputId; 6] = [
-    OutputId::Psi,
-    OutputId::PsiDot,
-    OutputId::Y,
-    OutputId::Alpha,
-    OutputId::Fy,
-    OutputId::Mz,
-];
 
 /// `time,psi,psiDot,y,alpha,Fy,Mz` and a newline: the outputs' names.
 pub fn header() -> String {

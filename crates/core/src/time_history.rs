@@ -1,8 +1,20 @@
 //! Time histories sampled on a fixed output grid, as `shimmy simulate` writes them.
 
 use crate::model::Inputs;
+use crate::outputs::OutputId;
 use crate::params::{ParamError, Parameters};
 use crate::simulation::{Outputs, Simulation, StepFailure};
+
+/// The outputs a time history's table has after the time: the published columns of
+/// `shimmy simulate`'s CSV and of the Python package's `simulate`.
+pub const COLUMNS: [OutputId; 6] = [
+    OutputId::Psi,
+    OutputId::PsiDot,
+    OutputId::Y,
+    OutputId::Alpha,
+    OutputId::Fy,
+    OutputId::Mz,
+];
 
 /// Forward speed over the run.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -30,9 +30,8 @@ use shimmy_analysis::study::{
 use shimmy_analysis::sweep::{speed_grid, sweep, SweepSettings};
 use shimmy_analysis::{check_speed_range, AnalysisError};
 use shimmy_core::onset::{hopf_points, unstable_roots};
-use shimmy_core::outputs::OutputId;
 use shimmy_core::params::{find_param, ParamError, Parameters, TyreKind};
-use shimmy_core::time_history::{sample_count, simulate_each, RunError, SpeedProfile};
+use shimmy_core::time_history::{sample_count, simulate_each, RunError, SpeedProfile, COLUMNS};
 
 create_exception!(
     _native,
@@ -40,16 +39,6 @@ create_exception!(
     PyRuntimeError,
     "A computation did not succeed (the command line's exit code 1): a step that failed, a continuation that did not converge."
 );
-
-/// The outputs of `simulate`, after the time: the command line's CSV columns.
-const COLUMNS: [OutputId; 6] = [
-    OutputId::Psi,
-    OutputId::PsiDot,
-    OutputId::Y,
-    OutputId::Alpha,
-    OutputId::Fy,
-    OutputId::Mz,
-];
 
 /// Most threads one `study` call starts.
 const MAX_THREADS: i64 = 1024;
