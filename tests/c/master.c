@@ -30,7 +30,7 @@
 
 #include "fmi2Functions.h"
 
-#include "library.h"
+#include "master_common.h"
 
 static int errors_logged = 0, others_logged = 0;
 
@@ -46,16 +46,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     fputc('\n', stderr);
 }
 
-/* printf's %a and %llx differ between C runtimes; the bits are printed by hand. */
-static void print_bits(const char *label, long k, double x) {
-    uint64_t bits;
-    char hex[17];
-    memcpy(&bits, &x, sizeof bits);
-    for (int i = 15; i >= 0; i--, bits >>= 4) hex[i] = "0123456789abcdef"[bits & 15];
-    hex[16] = '\0';
-    printf("%s %ld %s\n", label, k, hex);
-}
-
 /* A call that must be refused: fmi2Error and at least one logged error. */
 static int refused(const char *what, fmi2Status status, int logged_before) {
     int logged = errors_logged - logged_before;
@@ -63,7 +53,6 @@ static int refused(const char *what, fmi2Status status, int logged_before) {
     return status == fmi2Error && logged >= 1;
 }
 
-#define FAIL(...) do { fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); return 1; } while (0)
 #define CHECK(call) do { fmi2Status s_ = (call); if (s_ != fmi2OK) FAIL("%s returned %d", #call, (int)s_); } while (0)
 #define REFUSE(what, call) do { int before_ = errors_logged; \
     if (!refused(what, (call), before_)) FAIL("%s was not refused with fmi2Error and a message", what); } while (0)

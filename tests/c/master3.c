@@ -31,7 +31,7 @@
 
 #include "fmi3Functions.h"
 
-#include "library.h"
+#include "master_common.h"
 
 static int errors_logged = 0, others_logged = 0;
 
@@ -42,22 +42,12 @@ static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String ca
     fprintf(stderr, "%d %s: %s\n", (int)status, category ? category : "?", message ? message : "?");
 }
 
-static void print_bits(const char *label, long k, double x) {
-    uint64_t bits;
-    char hex[17];
-    memcpy(&bits, &x, sizeof bits);
-    for (int i = 15; i >= 0; i--, bits >>= 4) hex[i] = "0123456789abcdef"[bits & 15];
-    hex[16] = '\0';
-    printf("%s %ld %s\n", label, k, hex);
-}
-
 static int refused(const char *what, fmi3Status status, int logged_before) {
     int logged = errors_logged - logged_before;
     printf("refused %s %d %d\n", what, (int)status, logged);
     return status == fmi3Error && logged >= 1;
 }
 
-#define FAIL(...) do { fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); return 1; } while (0)
 #define CHECK(call) do { fmi3Status s_ = (call); if (s_ != fmi3OK) FAIL("%s returned %d", #call, (int)s_); } while (0)
 #define REFUSE(what, call) do { int before_ = errors_logged; \
     if (!refused(what, (call), before_)) FAIL("%s was not refused with fmi3Error and a message", what); } while (0)
