@@ -37,6 +37,11 @@ def fmu_path():
     return os.environ.get("FMU_PATH", os.path.join(ROOT, "fmu", "NoseGearShimmy.fmu"))
 
 
+def fmu3_path():
+    """The FMI 3.0 archive beside the FMI 2.0 one: `shimmy fmu` writes STEM-fmi3.fmu."""
+    return fmu_path()[:-len(".fmu")] + "-fmi3.fmu"
+
+
 def shimmy_bin():
     if "SHIMMY_BIN" in os.environ:
         return os.environ["SHIMMY_BIN"]

@@ -22,7 +22,7 @@ from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
-from conftest import fmu_path, vrs, TYRE_CODES
+from conftest import fmu3_path, vrs, TYRE_CODES
 
 from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
 
@@ -40,7 +40,7 @@ INSTANCE = "gear"
 def fmi3(tmp_path_factory):
     """The FMI 3.0 archive beside the FMI 2.0 one, its model description and a directory it
     is unpacked into for FMPy."""
-    path = fmu_path()[:-len(".fmu")] + "-fmi3.fmu"
+    path = fmu3_path()
     if not os.path.isfile(path):
         pytest.fail(f"{path} not found: build both FMUs with `bash fmu/build.sh`")
     d = tmp_path_factory.mktemp("ecos-fmi3")

@@ -18,7 +18,7 @@ import zipfile
 
 import pytest
 
-from conftest import fmu_path
+from conftest import fmu3_path, fmu_path
 
 CHECK_FAILED = 7
 RECORD = re.compile(r"^(DEBUG|INFO|WARNING|ERROR|CRITICAL)\s*\| (.*)$")
@@ -47,8 +47,7 @@ def check(archive):
 
 
 def archives():
-    two = fmu_path()
-    return {"2.0": two, "3.0": two[:-len(".fmu")] + "-fmi3.fmu"}
+    return {"2.0": fmu_path(), "3.0": fmu3_path()}
 
 
 @pytest.fixture(params=["2.0", "3.0"])

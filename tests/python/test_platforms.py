@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import ROOT, build_c_master, fmpy_headers, fmu_path, parse_master, TYRE_CODES
+from conftest import ROOT, build_c_master, fmpy_headers, fmu3_path, parse_master, TYRE_CODES
 from test_binary import FMI2_CS_FUNCTIONS
 
 MAX_GLIBC = (2, 17)
@@ -205,7 +205,7 @@ def fmi3_archive(tmp_path_factory):
     """The FMI 3.0 archive beside the FMI 2.0 one (`shimmy fmu` writes STEM-fmi3.fmu),
     unpacked, and its instantiation token."""
     from fmpy import read_model_description
-    path = fmu_path()[:-len(".fmu")] + "-fmi3.fmu"
+    path = fmu3_path()
     if not os.path.isfile(path):
         pytest.fail(f"{path} not found: build both FMUs with `bash fmu/build.sh`")
     d = tmp_path_factory.mktemp("fmi3")
