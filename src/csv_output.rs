@@ -76,8 +76,6 @@ where
 {
     std::thread::scope(|scope| {
         let (batches, received) = mpsc::sync_channel::<Vec<Sample>>(BATCHES_IN_FLIGHT);
-        // Written batches come back to be filled again: no fresh memory per batch.
-        let (emptied, reusable) = mpsc::channel::<Vec<Sample>>();
         let writer = scope.spawn(move || -> io::Result<()> {
             let mut rows = RowWriter::new();
             let mut first = true;
@@ -88,9 +86,6 @@ where
                 for s in &batch {
                     rows.write(out, s)?;
                 }
-                let mut batch = batch;
-                batch.clear();
-                let _ = emptied.send(batch);
             }
             Ok(())
         });
@@ -98,10 +93,7 @@ where
         let ran = run(&mut |s: &Sample| {
             batch.push(*s);
             if batch.len() == BATCH {
-                let next = reusable
-                    .try_recv()
-                    .unwrap_or_else(|_| Vec::with_capacity(BATCH));
-                let full = std::mem::replace(&mut batch, next);
+                let full = std::mem::replace(&mut batch, Vec::with_capacity(BATCH));
                 // Refused only when the writer has stopped: its error is reported below.
                 batches
                     .send(full)
