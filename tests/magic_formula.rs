@@ -226,14 +226,20 @@ fn loads_follow_the_magic_formula_at_small_peak_and_large_slip() {
             ..x
         };
         assert_eq!(by_kind.loads(&p, &x, 0), by_kind.loads(&p, &moved, 0));
-        // The steady moment is M_z − e F_y at α = ψ (settled string y₁ = σψ).
-        for psi in [0.01, -0.2, 0.5] {
+        // The straight-running equilibrium balances k(ψ) against M_z − e F_y at α = ψ
+        // (settled string y₁ = σψ): with b₀ chosen to hold the gear at ψ, that is where
+        // the onset analysis finds it.
+        for psi in [0.01, -0.03, 0.06] {
             let (fy_e, mz_e) = expected_loads(&p, LOAD, psi);
-            let ms = by_kind.steady_moment(&p, psi, LOAD);
             let ms_e = mz_e - p.e * fy_e;
+            let held = Parameters {
+                b0: ms_e - ((p.b3 * psi + p.b2) * psi + p.b1) * psi,
+                ..p.clone()
+            };
+            let found = onset::equilibrium(&held, LOAD).unwrap();
             assert!(
-                (ms - ms_e).abs() < 1e-12 * LOAD * p.c_f_alpha * p.alpha_f,
-                "{name}: steady moment at {psi}: {ms} vs {ms_e}"
+                (found - psi).abs() < 1e-12,
+                "{name}: equilibrium {found} for {psi}"
             );
         }
     }

@@ -9,12 +9,19 @@
 
 use crate::integrator::State;
 use crate::params::Parameters;
+use crate::scalar::Scalar;
 use crate::tyre::{ContactState, Regime, TyreLoads, TyreModel};
 
+// The state slots: the gear's three (what the analysis linearises) and the travelled
+// distance, which the integrator carries as a clock for the tyre's memory.
 pub const PSI: usize = 0;
 pub const PSI_DOT: usize = 1;
 pub const Y1: usize = 2;
 pub const DISTANCE: usize = 3;
+/// States of the gear's dynamics (ψ, ψ̇, y₁), without the distance.
+pub const GEAR_STATES: usize = 3;
+/// Names of the gear's states, in slot order.
+pub const GEAR_STATE_NAMES: [&str; GEAR_STATES] = ["psi", "psiDot", "y"];
 
 /// Forward speed and vertical load, each a value at `t_ref` and a rate of change:
 /// held constant, or ramped as an FMU's input derivatives ask. Both are clipped at 0.
@@ -133,8 +140,11 @@ pub struct Drive {
 
 impl Drive {
     pub fn at(p: &Parameters, inputs: &Inputs, t: f64) -> Self {
-        let speed = inputs.speed_at(t);
-        let load = inputs.load_at(t);
+        Drive::steady(p, inputs.speed_at(t), inputs.load_at(t))
+    }
+
+    /// Speed and load held at the given values.
+    pub fn steady(p: &Parameters, speed: f64, load: f64) -> Self {
         Drive {
             speed,
             load,
@@ -166,20 +176,35 @@ pub fn evaluate_driven(
     drive: &Drive,
     x: &State,
 ) -> Snapshot {
-    let v = drive.speed;
     let loads = tyre.loads(p, &contact(x, drive.load), regime);
     let swivel_moment = loads.swivel_moment(p.e);
-    let damping_moment = -drive.damping_coefficient * x[PSI_DOT];
-    // The tyre's moment is the last to be ready: added last.
-    let psi_ddot = ((damping_moment - p.stiffness(x[PSI]) - p.c * x[PSI_DOT]) + swivel_moment)
-        * drive.inverse_inertia;
-    let y_dot = v * x[PSI] + (p.e - p.a) * x[PSI_DOT] - drive.speed_over_sigma * x[Y1];
+    let (rates, damping_moment) = gear_rates(p, drive, &[x[PSI], x[PSI_DOT], x[Y1]], swivel_moment);
     Snapshot {
         loads,
         swivel_moment,
         damping_moment,
-        derivative: [x[PSI_DOT], psi_ddot, y_dot, v],
+        derivative: [rates[PSI], rates[PSI_DOT], rates[Y1], drive.speed],
     }
+}
+
+/// The gear's equations of motion, written once for every scalar: with `f64` the
+/// integrator's derivative, with dual numbers the analysis's exact derivatives.
+/// Gives the rates of (ψ, ψ̇, y₁) and the tyre damping moment M_d, for the tyre moment
+/// about the swivel `swivel_moment` = M_s.
+#[inline(always)]
+pub fn gear_rates<S: Scalar>(
+    p: &Parameters,
+    drive: &Drive,
+    x: &[S; GEAR_STATES],
+    swivel_moment: S,
+) -> ([S; GEAR_STATES], S) {
+    let (psi, psi_dot, y1) = (x[PSI], x[PSI_DOT], x[Y1]);
+    let damping_moment = psi_dot * -drive.damping_coefficient;
+    // The tyre's moment is the last to be ready: added last.
+    let psi_ddot = ((damping_moment - p.stiffness(psi) - psi_dot * p.c) + swivel_moment)
+        * drive.inverse_inertia;
+    let y_dot = psi * drive.speed + psi_dot * (p.e - p.a) - y1 * drive.speed_over_sigma;
+    ([psi_dot, psi_ddot, y_dot], damping_moment)
 }
 
 /// The regime of the tyre's load laws at a state.

@@ -1,53 +1,193 @@
-//! The exact shimmy onset: Hopf points of the straight-running equilibrium.
+//! The exact shimmy onset: Hopf points of the gear's straight-running equilibrium.
 //!
-//! About the equilibrium the gear is the linear delay equation
-//! `ẋ = A₀x(t) + A₁x(t − τ)`, x = (ψ, ψ̇, y₁), τ = 2a/V (A₁ = 0 for Somieski), with
-//! characteristic matrix Δ(λ) = λI − A₀ − A₁e^{−λτ}. A Hopf point is a speed V* at
-//! which a pair of roots of det Δ crosses the imaginary axis at ±iω.
-//!
-//! - Without delay the roots are the eigenvalues of the Jacobian A₀.
-//! - With delay the spectrum is infinite; the number of roots in the right half-plane
-//!   is counted exactly by the argument principle along the imaginary axis (a root
-//!   cannot be missed, only located), so every change of stability along the speed
-//!   scan is seen.
-//!
-//! Each change is bracketed, then (V*, ω) is refined by Newton's method on
-//! det Δ(iω; V) = 0. Criticality comes from the first Lyapunov coefficient computed
-//! with the characteristic-matrix formulas for delay equations (which reduce to the
-//! usual ODE formulas when τ = 0).
+//! The gear is a [`System`] of the generic analysis ([`crate::hopf`]): its states
+//! (ψ, ψ̇, y₁), its right-hand side the integrator's own ([`crate::model::gear_rates`]
+//! closed by the tyre's load law), and for a tyre with memory a delay τ = 2a/V on the
+//! front contact position it remembers. About the equilibrium it is the linear delay
+//! equation `ẋ = A₀x(t) + A₁x(t − τ)` (A₁ = 0 without memory), whose matrices and
+//! normal-form derivatives come from dual-number evaluations of those equations. This
+//! module gives the gear's view of the results: speeds, frequencies, criticality, and
+//! the limit-cycle amplitude of ψ and y₁.
 
-use crate::params::{ParamError, Parameters};
-use crate::tyre::{new_tyre, MomentExpansion};
-use nalgebra::{Complex, Matrix3};
-use std::fmt;
+use crate::hopf::{self, Crossing, Linear};
+pub use crate::hopf::{
+    routh_hurwitz_unstable, Criticality, OnsetError, StabilityCount, System, C64,
+};
+use crate::model::{gear_rates, Drive, GEAR_STATES, PSI, PSI_DOT, Y1};
+use crate::params::Parameters;
+use crate::scalar::{seeded, Dual64, HyperHyperDual64, Scalar};
+use crate::tyre::{new_tyre, ContactState, LawInputs, LawScalar, TyreModel};
+use nalgebra::{DMatrix, Matrix3};
 
-type C64 = Complex<f64>;
 type CMat = [[C64; 3]; 3];
 
 /// Default speed range scanned for crossings (m/s).
 pub const DEFAULT_SCAN: (f64, f64) = (1.0, 150.0);
-const SCAN_POINTS: usize = 240;
 
-#[derive(Debug, Clone, PartialEq)]
-pub enum OnsetError {
-    Params(ParamError),
-    NoEquilibrium(String),
-    InvalidRange(String),
-    NoConvergence(String),
+/// The gear at a vertical load, as a system of the generic analysis.
+pub struct Gear<'a> {
+    p: &'a Parameters,
+    load: f64,
+    tyre: Box<dyn TyreModel>,
+    /// The straight-running equilibrium, which does not depend on the speed: at ψ̇ = 0
+    /// the string equation is ẏ₁ = V(ψ − y₁/σ), zero at y₁ = σψ for every V > 0, and
+    /// the yaw balance k(ψ) = M_s does not contain V. Solved once.
+    equilibrium: Vec<f64>,
+    /// The tyre's memory length, if it has one (asked once: it is a virtual call).
+    delay_distance: Option<f64>,
+    /// M_s at the equilibrium and its derivatives in each present and delayed state,
+    /// which do not contain V either: the tyre's part of every Jacobian, evaluated once.
+    moment: MomentSlopes,
 }
 
-impl fmt::Display for OnsetError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            OnsetError::Params(e) => e.fmt(f),
-            OnsetError::NoEquilibrium(m)
-            | OnsetError::InvalidRange(m)
-            | OnsetError::NoConvergence(m) => f.write_str(m),
+#[derive(Default)]
+struct MomentSlopes {
+    value: f64,
+    present: [f64; GEAR_STATES],
+    delayed: [f64; GEAR_STATES],
+}
+
+impl<'a> Gear<'a> {
+    pub fn new(p: &'a Parameters, load: f64) -> Result<Self, OnsetError> {
+        p.validate().map_err(OnsetError::Params)?;
+        let mut gear = Gear {
+            p,
+            load,
+            tyre: new_tyre(p),
+            equilibrium: Vec::new(),
+            delay_distance: None,
+            moment: MomentSlopes::default(),
+        };
+        gear.delay_distance = gear.tyre.delay_distance(p);
+        gear.equilibrium =
+            hopf::equilibrium_by_newton(&gear, 1.0, &[0.0; GEAR_STATES]).map_err(|_| {
+                OnsetError::NoEquilibrium(
+                    "no straight-running equilibrium found near psi = 0".into(),
+                )
+            })?;
+        if gear.equilibrium[PSI].abs() > 1.5 {
+            return Err(OnsetError::NoEquilibrium(
+                "no straight-running equilibrium found near psi = 0".into(),
+            ));
         }
+        let x = &gear.equilibrium;
+        let plain: [Dual64; GEAR_STATES] = std::array::from_fn(|i| Dual64::from_re(x[i]));
+        for j in 0..GEAR_STATES {
+            let mut seeded = plain;
+            seeded[j].eps = 1.0;
+            gear.moment.present[j] = gear.swivel_moment(&seeded, &plain).eps;
+            gear.moment.delayed[j] = gear.swivel_moment(&plain, &seeded).eps;
+        }
+        gear.moment.value = gear.swivel_moment(&plain, &plain).re;
+        Ok(gear)
+    }
+
+    /// M_s from the tyre's load law, with the front contact position `delayed` ago.
+    fn swivel_moment<S: LawScalar>(&self, x: &[S], delayed: &[S]) -> S {
+        let (p, tyre, fz) = (self.p, self.tyre.as_ref(), self.load);
+        let contact = ContactState {
+            psi: x[PSI].re(),
+            psi_dot: x[PSI_DOT].re(),
+            y1: x[Y1].re(),
+            s: 0.0,
+            fz,
+        };
+        let inputs = LawInputs {
+            psi: x[PSI],
+            psi_dot: x[PSI_DOT],
+            y1: x[Y1],
+            fz: S::constant(fz),
+            delayed_front: S::front(tyre, p, delayed[PSI], delayed[Y1]),
+        };
+        S::law(tyre, p, &inputs, tyre.regime_of(p, &contact)).swivel_moment(p.e)
+    }
+
+    /// A₀ and A₁ at the equilibrium from the cached tyre part: the same dual-number
+    /// operations on the same numbers as the generic path, so the same bits, without
+    /// evaluating the tyre again.
+    fn jacobian_arrays(&self, speed: f64) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
+        let x = &self.equilibrium;
+        let drive = Drive::steady(self.p, speed, self.load);
+        let column = |j: usize, slope: f64, seed: bool| {
+            let state: [Dual64; GEAR_STATES] =
+                std::array::from_fn(|i| Dual64::new(x[i], if seed && i == j { 1.0 } else { 0.0 }));
+            let moment = Dual64::new(self.moment.value, slope);
+            gear_rates(self.p, &drive, &state, moment).0.map(|d| d.eps)
+        };
+        let delayed = self.delay(speed) > 0.0;
+        let mut a0 = [[0.0; 3]; 3];
+        let mut a1 = [[0.0; 3]; 3];
+        for j in 0..GEAR_STATES {
+            // Without delay the two arguments are one state (as in the generic path).
+            let present = if delayed {
+                self.moment.present[j]
+            } else {
+                self.moment.present[j] + self.moment.delayed[j]
+            };
+            let c0 = column(j, present, true);
+            let c1 = if delayed {
+                column(j, self.moment.delayed[j], false)
+            } else {
+                [0.0; 3]
+            };
+            for i in 0..GEAR_STATES {
+                a0[i][j] = c0[i];
+                a1[i][j] = c1[i];
+            }
+        }
+        (a0, a1)
     }
 }
 
-impl std::error::Error for OnsetError {}
+impl System for Gear<'_> {
+    fn dimension(&self) -> usize {
+        GEAR_STATES
+    }
+
+    fn rhs<S: LawScalar>(&self, speed: f64, x: &[S], delayed: &[S], dx: &mut [S]) {
+        let moment = self.swivel_moment(x, delayed);
+        let drive = Drive::steady(self.p, speed, self.load);
+        let (rates, _) = gear_rates(self.p, &drive, &[x[PSI], x[PSI_DOT], x[Y1]], moment);
+        dx.copy_from_slice(&rates);
+    }
+
+    fn delay(&self, speed: f64) -> f64 {
+        self.delay_distance.map_or(0.0, |distance| distance / speed)
+    }
+
+    fn equilibrium(&self, _speed: f64) -> Result<Vec<f64>, OnsetError> {
+        Ok(self.equilibrium.clone())
+    }
+
+    fn jacobians(&self, speed: f64, x: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+        if x != self.equilibrium.as_slice() {
+            return hopf::jacobians_by_ad(self, speed, x);
+        }
+        let (a0, a1) = self.jacobian_arrays(speed);
+        let matrix = |m: [[f64; 3]; 3]| DMatrix::from_fn(3, 3, |i, j| m[i][j]);
+        (matrix(a0), matrix(a1))
+    }
+
+    fn unstable_count_at(&self, speed: f64) -> Result<usize, OnsetError> {
+        if !(speed.is_finite() && speed > 0.0) {
+            return Err(OnsetError::InvalidRange(format!(
+                "speed must be > 0 m/s, got {speed}"
+            )));
+        }
+        // The fast path: no delay, three states, a decision of Routh–Hurwitz.
+        if self.delay_distance.is_none() {
+            if let Some(n) = routh_hurwitz_unstable(&self.jacobian_arrays(speed).0) {
+                return Ok(n);
+            }
+        }
+        Ok(hopf::unstable_count(&hopf::linearise(self, speed)?))
+    }
+}
+
+/// Yaw angle of the straight-running equilibrium.
+pub fn equilibrium(p: &Parameters, load: f64) -> Result<f64, OnsetError> {
+    Ok(Gear::new(p, load)?.equilibrium[PSI])
+}
 
 /// The linearised gear at one speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,25 +236,6 @@ impl Linearisation {
         det3(&self.characteristic_matrix(lambda))
     }
 
-    /// Δ′(λ) = I + τA₁e^{−λτ}.
-    fn characteristic_slope(&self, lambda: C64) -> CMat {
-        let z = if self.has_delay() {
-            (-lambda * self.delay).exp() * self.delay
-        } else {
-            C64::new(0.0, 0.0)
-        };
-        let mut m = [[C64::new(0.0, 0.0); 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] = z * self.a1[i][j];
-                if i == j {
-                    m[i][j] += 1.0;
-                }
-            }
-        }
-        m
-    }
-
     /// Eigenvalues of A₀ (the whole spectrum when there is no delay).
     pub fn jacobian_eigenvalues(&self) -> [C64; 3] {
         let m = Matrix3::from_fn(|i, j| self.a0[i][j]);
@@ -129,286 +250,76 @@ fn det3(m: &CMat) -> C64 {
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
-fn cross(a: &[C64; 3], b: &[C64; 3]) -> [C64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn norm(v: &[C64; 3]) -> f64 {
-    v.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt()
-}
-
-/// A vector v with M v = 0 for a singular 3×3 matrix (largest cross product of two rows).
-fn null_vector(m: &CMat) -> [C64; 3] {
-    let candidates = [
-        cross(&m[0], &m[1]),
-        cross(&m[0], &m[2]),
-        cross(&m[1], &m[2]),
-    ];
-    let mut best = candidates[0];
-    for c in candidates {
-        if norm(&c) > norm(&best) {
-            best = c;
-        }
-    }
-    best
-}
-
-fn transpose(m: &CMat) -> CMat {
-    let mut t = *m;
-    for (i, row) in t.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = m[j][i];
-        }
-    }
-    t
-}
-
-fn mat_vec(m: &CMat, v: &[C64; 3]) -> [C64; 3] {
-    let mut out = [C64::new(0.0, 0.0); 3];
-    for i in 0..3 {
-        out[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
-    }
-    out
-}
-
-fn dot(a: &[C64; 3], b: &[C64; 3]) -> C64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-/// Solves M x = b for a 3×3 complex system (Cramer's rule; the systems here are small
-/// and well away from singular).
-fn solve3(m: &CMat, b: &[C64; 3]) -> Option<[C64; 3]> {
-    let d = det3(m);
-    if d.norm() == 0.0 || !d.norm().is_finite() {
-        return None;
-    }
-    let mut x = [C64::new(0.0, 0.0); 3];
-    for (k, xk) in x.iter_mut().enumerate() {
-        let mut mk = *m;
-        for i in 0..3 {
-            mk[i][k] = b[i];
-        }
-        *xk = det3(&mk) / d;
-    }
-    Some(x)
-}
-
-/// Yaw angle of the straight-running equilibrium: k(ψ) = M_s,steady(ψ).
-pub fn equilibrium(p: &Parameters, load: f64) -> Result<f64, OnsetError> {
-    let tyre = new_tyre(p);
-    let g = |psi: f64| p.stiffness(psi) - tyre.steady_moment(p, psi, load);
-    let mut psi = 0.0;
-    for _ in 0..100 {
-        let r = g(psi);
-        if r.abs() <= 1e-12 * (p.b1.abs() + 1.0) * 1e-3 {
-            return Ok(psi);
-        }
-        let h = 1e-7;
-        let slope = (g(psi + h) - g(psi - h)) / (2.0 * h);
-        if slope == 0.0 || !slope.is_finite() {
-            break;
-        }
-        psi -= r / slope;
-        if !psi.is_finite() || psi.abs() > 1.5 {
-            break;
-        }
-    }
-    if g(psi).abs() < 1e-6 {
-        Ok(psi)
-    } else {
-        Err(OnsetError::NoEquilibrium(
-            "no straight-running equilibrium found near psi = 0".into(),
-        ))
-    }
-}
-
 /// The linearised equations at speed `speed` and vertical load `load`.
 pub fn linearise(p: &Parameters, speed: f64, load: f64) -> Result<Linearisation, OnsetError> {
     Linearising::new(p, load)?.at(speed)
 }
 
-/// The part of the linearisation that does not depend on the speed (the parameters
-/// checked, the equilibrium, the tyre's moment expansion), worked out once for a scan
-/// over speed: it was most of each scan point's cost. [`Linearising::at`] gives what
-/// [`linearise`] gives, to the bit.
+/// The gear set up once for a scan over speed (parameters checked, tyre built,
+/// equilibrium solved): [`Linearising::at`] gives what [`linearise`] gives, to the bit.
 pub struct Linearising<'a> {
-    p: &'a Parameters,
-    load: f64,
-    psi_eq: f64,
-    m: MomentExpansion,
+    gear: Gear<'a>,
+    /// ∂²ψ̈/∂ψ², ∂²ψ̈/∂y₁², ∂³ψ̈/∂ψ³, ∂³ψ̈/∂y₁³ at the equilibrium (they do not depend on
+    /// the speed: V multiplies states only linearly).
+    curvature: [f64; 4],
 }
 
 impl<'a> Linearising<'a> {
     pub fn new(p: &'a Parameters, load: f64) -> Result<Self, OnsetError> {
-        p.validate().map_err(OnsetError::Params)?;
-        let psi_eq = equilibrium(p, load)?;
-        let m = new_tyre(p).moment_expansion(p, psi_eq, load);
-        Ok(Linearising { p, load, psi_eq, m })
+        let gear = Gear::new(p, load)?;
+        let x = gear.equilibrium.clone();
+        // Along one state, the three directions equal: the diagonal derivatives.
+        let along = |k: usize| {
+            let seeds: Vec<HyperHyperDual64> = (0..GEAR_STATES)
+                .map(|i| {
+                    let d = if i == k { 1.0 } else { 0.0 };
+                    seeded(x[i], d, d, d)
+                })
+                .collect();
+            let mut dx = [HyperHyperDual64::constant(0.0); GEAR_STATES];
+            gear.rhs(1.0, &seeds, &seeds, &mut dx);
+            (dx[PSI_DOT].eps1eps2, dx[PSI_DOT].eps1eps2eps3)
+        };
+        let (b_psi, c_psi) = along(PSI);
+        let (b_y1, c_y1) = along(Y1);
+        Ok(Linearising {
+            gear,
+            curvature: [b_psi, b_y1, c_psi, c_y1],
+        })
     }
 
     /// The linearised equations at `speed`.
     pub fn at(&self, speed: f64) -> Result<Linearisation, OnsetError> {
-        let (p, m, psi_eq) = (self.p, &self.m, self.psi_eq);
-        if !(speed.is_finite() && speed > 0.0) {
-            return Err(OnsetError::InvalidRange(format!(
-                "speed must be > 0 m/s, got {speed}"
-            )));
-        }
-        let load = self.load;
-        let damping = p.c + p.tyre_damping_coefficient(speed, load);
-        let kp = p.stiffness_slope(psi_eq);
-        let iz = p.iz;
-        let a0 = [
-            [0.0, 1.0, 0.0],
-            [(-kp + m.d_psi) / iz, -damping / iz, m.d_y1 / iz],
-            [speed, p.e - p.a, -speed / p.sigma],
-        ];
-        let (a1, delay) = match m.delayed {
-            Some(d) => {
-                let mut a1 = [[0.0; 3]; 3];
-                a1[1][0] = d.gain * d.psi_weight / iz;
-                a1[1][2] = d.gain / iz;
-                (a1, d.distance / speed)
-            }
-            None => ([[0.0; 3]; 3], 0.0),
-        };
+        let lin = hopf::linearise(&self.gear, speed)?;
+        let array = |m: &DMatrix<f64>| std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
+        let [b_psi, b_y1, c_psi, c_y1] = self.curvature;
         Ok(Linearisation {
             speed,
-            psi_eq,
-            a0,
-            a1,
-            delay,
-            b_psi: -(2.0 * p.b2 + 6.0 * p.b3 * psi_eq) / iz,
-            b_y1: m.d2_y1 / iz,
-            c_psi: -6.0 * p.b3 / iz,
-            c_y1: m.d3_y1 / iz,
+            psi_eq: lin.equilibrium[PSI],
+            a0: array(&lin.a0),
+            a1: array(&lin.a1),
+            delay: if lin.has_delay() { lin.delay } else { 0.0 },
+            b_psi,
+            b_y1,
+            c_psi,
+            c_y1,
         })
     }
 }
 
-/// Roots in the open right half-plane, and a frequency near which the root closest to
-/// the imaginary axis lies.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StabilityCount {
-    pub unstable: usize,
-    pub critical_omega: f64,
-    /// Largest real part (exact without delay; not computed with delay: NaN).
-    pub max_real: f64,
-}
-
-/// Bound Ω beyond which det Δ(iω) ≈ (iω)³ with relative error below one half.
-fn asymptotic_frequency(lin: &Linearisation) -> f64 {
-    // Coefficients of det(λI − M) with M = A₀ + zA₁, |z| ≤ 1, bounded term by term.
-    let abs_sum = |f: &dyn Fn(f64) -> f64| -> f64 {
-        // f is a polynomial of degree ≤ 3 in z; recover its coefficients from 4 samples.
-        let (f0, f1, fm, f2) = (f(0.0), f(1.0), f(-1.0), f(2.0));
-        let c0 = f0;
-        let c2 = 0.5 * (f1 + fm) - c0;
-        let odd = 0.5 * (f1 - fm);
-        let odd4 = 0.5 * (f2 - c0 - 4.0 * c2);
-        let c3 = (odd4 - odd) / 3.0;
-        let c1 = odd - c3;
-        c0.abs() + c1.abs() + c2.abs() + c3.abs()
-    };
-    let m_of = |z: f64| {
-        let mut m = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] = lin.a0[i][j] + z * lin.a1[i][j];
-            }
+impl Linearisation {
+    /// The generic analysis's form of the same linearisation.
+    fn linear(&self) -> Linear {
+        let matrix = |m: &[[f64; 3]; 3]| DMatrix::from_fn(3, 3, |i, j| m[i][j]);
+        Linear {
+            speed: self.speed,
+            // Settled string: y₁ = σψ (the counts and roots read only the matrices).
+            equilibrium: vec![self.psi_eq, 0.0, f64::NAN],
+            a0: matrix(&self.a0),
+            a1: matrix(&self.a1),
+            delay: self.delay,
         }
-        m
-    };
-    let trace = |z: f64| {
-        let m = m_of(z);
-        m[0][0] + m[1][1] + m[2][2]
-    };
-    let minors = |z: f64| {
-        let m = m_of(z);
-        m[0][0] * m[1][1] - m[0][1] * m[1][0] + m[0][0] * m[2][2] - m[0][2] * m[2][0]
-            + m[1][1] * m[2][2]
-            - m[1][2] * m[2][1]
-    };
-    let det = |z: f64| {
-        let m = m_of(z);
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let c2 = abs_sum(&trace);
-    let c1 = abs_sum(&minors);
-    let c0 = abs_sum(&det);
-    let mut omega = 1.0_f64.max(c2).max(c1.sqrt()).max(c0.cbrt());
-    while c2 / omega + c1 / (omega * omega) + c0 / (omega * omega * omega) > 0.25 {
-        omega *= 1.25;
     }
-    omega
-}
-
-fn wrap(angle: f64) -> f64 {
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let mut a = angle % two_pi;
-    if a > std::f64::consts::PI {
-        a -= two_pi;
-    } else if a < -std::f64::consts::PI {
-        a += two_pi;
-    }
-    a
-}
-
-/// Right-half-plane roots of det(λI − A) for a 3×3 A, by the Routh–Hurwitz criterion on
-/// λ³ + c₂λ² + c₁λ + c₀: the sign changes along the Routh array's first column
-/// (1, c₂, c₁ − c₀/c₂, c₀). None when an entry of that column is zero, or so small against
-/// the terms it is the difference of that rounding could have set its sign: a root on or
-/// next to the imaginary axis, where the eigenvalues decide. A few dozen operations
-/// where nalgebra's eigenvalues of A took about 3400 instructions, most of a scan point's
-/// work (callgrind).
-pub fn routh_hurwitz_unstable(a: &[[f64; 3]; 3]) -> Option<usize> {
-    let c2 = -(a[0][0] + a[1][1] + a[2][2]);
-    let minors = [
-        a[0][0] * a[1][1] - a[0][1] * a[1][0],
-        a[0][0] * a[2][2] - a[0][2] * a[2][0],
-        a[1][1] * a[2][2] - a[1][2] * a[2][1],
-    ];
-    let c1: f64 = minors.iter().sum();
-    let det = a[0][0] * minors[2] - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-    let c0 = -det;
-    let b1 = c1 - c0 / c2;
-    // Each coefficient is a sum of products: its rounding error is a few ulps of the
-    // magnitudes of its terms, which bound what can be trusted of its sign.
-    let scale2 = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
-    let pair = |i: usize, j: usize| (a[i][i] * a[j][j]).abs() + (a[i][j] * a[j][i]).abs();
-    let scale1 = pair(0, 1) + pair(0, 2) + pair(1, 2);
-    const PERMUTATIONS: [[usize; 3]; 6] = [
-        [0, 1, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [0, 2, 1],
-        [1, 0, 2],
-        [2, 1, 0],
-    ];
-    let scale0: f64 = PERMUTATIONS
-        .iter()
-        .map(|q| (a[0][q[0]] * a[1][q[1]] * a[2][q[2]]).abs())
-        .sum();
-    let scale_b1 = scale1 + (scale0 + (c0 / c2).abs() * scale2) / c2.abs();
-    let trust = 64.0 * f64::EPSILON;
-    let firm = |v: f64, scale: f64| v.is_finite() && v.abs() > trust * scale;
-    if !(firm(c2, scale2) && firm(c0, scale0) && firm(b1, scale_b1)) {
-        return None;
-    }
-    let column = [1.0, c2, b1, c0];
-    Some(
-        column
-            .windows(2)
-            .filter(|w| (w[0] > 0.0) != (w[1] > 0.0))
-            .count(),
-    )
 }
 
 /// How many roots of det Δ lie in the right half-plane: [`count_unstable`]'s count, from
@@ -424,82 +335,7 @@ pub fn unstable_count(lin: &Linearisation) -> usize {
 
 /// Counts the roots of det Δ in the right half-plane.
 pub fn count_unstable(lin: &Linearisation) -> StabilityCount {
-    if !lin.has_delay() {
-        let ev = lin.jacobian_eigenvalues();
-        let unstable = ev.iter().filter(|l| l.re > 0.0).count();
-        let mut closest = ev[0];
-        let mut max_real = f64::NEG_INFINITY;
-        for l in ev {
-            max_real = max_real.max(l.re);
-            if l.im.abs() > 0.0 && (closest.im == 0.0 || l.re.abs() < closest.re.abs()) {
-                closest = l;
-            }
-        }
-        return StabilityCount {
-            unstable,
-            critical_omega: closest.im.abs(),
-            max_real,
-        };
-    }
-    // Argument principle: n_R = 3/2 − Δ arg det Δ(iω) / π over ω ∈ [0, ∞).
-    let big = asymptotic_frequency(lin);
-    let d_max = (0.25 / lin.delay).min(big / 400.0);
-    let d_min = big * 1e-13;
-    let mut omega = 0.0;
-    let f0 = lin.characteristic(C64::new(0.0, 0.0));
-    let mut phase = f0.arg();
-    let start_phase = phase;
-    let mut last = f0;
-    let mut step = d_max;
-    let mut steepest = (0.0, 0.0);
-    while omega < big {
-        let next = (omega + step).min(big);
-        let f = lin.characteristic(C64::new(0.0, next));
-        // arg(f·conj(last)) is the phase change in (−π, π] with one arctangent.
-        let change = (f * last.conj()).arg();
-        if change.abs() > std::f64::consts::FRAC_PI_4 && step > d_min {
-            step *= 0.5;
-            continue;
-        }
-        let rate = change.abs() / (next - omega);
-        if rate > steepest.0 {
-            steepest = (rate, 0.5 * (omega + next));
-        }
-        phase += change;
-        last = f;
-        omega = next;
-        step = (step * 1.5).min(d_max);
-    }
-    let tail = C64::new(0.0, big).powi(3);
-    let end_phase = phase - wrap((last / tail).arg());
-    let winding = (end_phase - start_phase) / std::f64::consts::PI;
-    let unstable = (1.5 - winding).round().max(0.0) as usize;
-    StabilityCount {
-        unstable,
-        critical_omega: steepest.1,
-        max_real: f64::NAN,
-    }
-}
-
-/// Sub- or supercritical birth of the limit cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Criticality {
-    /// Stable small limit cycles on the unstable side: amplitude grows from zero.
-    Supercritical,
-    /// Unstable small limit cycles on the stable side: amplitude jumps at onset.
-    Subcritical,
-    /// First Lyapunov coefficient zero (e.g. a linear model): undecided at this order.
-    Degenerate,
-}
-
-impl Criticality {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Criticality::Supercritical => "supercritical",
-            Criticality::Subcritical => "subcritical",
-            Criticality::Degenerate => "degenerate",
-        }
-    }
+    hopf::count_unstable(&lin.linear())
 }
 
 /// One crossing of the imaginary axis.
@@ -532,9 +368,22 @@ impl HopfPoint {
     }
 }
 
-/// det Δ(iω; V) as a function of the two unknowns.
-fn residual(p: &Parameters, load: f64, speed: f64, omega: f64) -> Result<C64, OnsetError> {
-    Ok(linearise(p, speed, load)?.characteristic(C64::new(0.0, omega)))
+impl HopfPoint {
+    fn of_gear(c: Crossing) -> Self {
+        let a = &c.amplitude_coefficients;
+        HopfPoint {
+            speed: c.speed,
+            omega: c.omega,
+            growth_rate_slope: c.growth_rate_slope,
+            c1: c.c1,
+            first_lyapunov: c.first_lyapunov,
+            criticality: c.criticality,
+            amplitude_coefficient: (a[PSI], a[Y1]),
+            branch_side: c.branch_side,
+            unstable_below: c.unstable_below,
+            unstable_above: c.unstable_above,
+        }
+    }
 }
 
 /// Newton's method on det Δ(iω; V) = 0 for (V, ω).
@@ -544,159 +393,12 @@ pub fn refine_crossing(
     speed: f64,
     omega: f64,
 ) -> Result<(f64, f64), OnsetError> {
-    let (mut v, mut w) = (speed, omega);
-    for _ in 0..60 {
-        let r = residual(p, load, v, w)?;
-        let dv = 1e-6 * v.max(1.0);
-        let dw = 1e-6 * w.abs().max(1.0);
-        let rv = (residual(p, load, v + dv, w)? - residual(p, load, v - dv, w)?) / (2.0 * dv);
-        let rw = (residual(p, load, v, w + dw)? - residual(p, load, v, w - dw)?) / (2.0 * dw);
-        // [Re rv, Re rw; Im rv, Im rw] [δv; δw] = −[Re r; Im r]
-        let det = rv.re * rw.im - rw.re * rv.im;
-        if det == 0.0 || !det.is_finite() {
-            break;
-        }
-        let step_v = -(r.re * rw.im - rw.re * r.im) / det;
-        let step_w = -(rv.re * r.im - r.re * rv.im) / det;
-        let damp = if step_v.abs() > 0.2 * v {
-            0.2 * v / step_v.abs()
-        } else {
-            1.0
-        };
-        v += damp * step_v;
-        w += damp * step_w;
-        if !(v > 0.0 && v.is_finite() && w.is_finite()) {
-            break;
-        }
-        if step_v.abs() < 1e-12 * v.max(1.0) && step_w.abs() < 1e-12 * w.abs().max(1.0) {
-            return Ok((v, w.abs()));
-        }
-    }
-    Err(OnsetError::NoConvergence(format!(
-        "Newton's method on the characteristic equation did not converge near V = {speed:.4} m/s"
-    )))
-}
-
-/// Normal-form analysis at a refined crossing.
-fn analyse_crossing(
-    p: &Parameters,
-    load: f64,
-    speed: f64,
-    omega: f64,
-    below: usize,
-    above: usize,
-) -> Result<HopfPoint, OnsetError> {
-    let lin = linearise(p, speed, load)?;
-    let i_omega = C64::new(0.0, omega);
-    let delta = lin.characteristic_matrix(i_omega);
-    let q = null_vector(&delta);
-    let mut pl = null_vector(&transpose(&delta));
-    let norm_factor = dot(&pl, &mat_vec(&lin.characteristic_slope(i_omega), &q));
-    if norm_factor.norm() == 0.0 {
-        return Err(OnsetError::NoConvergence(
-            "degenerate Hopf eigenvectors".into(),
-        ));
-    }
-    for v in pl.iter_mut() {
-        *v /= norm_factor;
-    }
-    let zero = C64::new(0.0, 0.0);
-    let b =
-        |u: &[C64; 3], w: &[C64; 3]| [zero, lin.b_psi * u[0] * w[0] + lin.b_y1 * u[2] * w[2], zero];
-    let c = |u: &[C64; 3], w: &[C64; 3], z: &[C64; 3]| {
-        [
-            zero,
-            lin.c_psi * u[0] * w[0] * z[0] + lin.c_y1 * u[2] * w[2] * z[2],
-            zero,
-        ]
-    };
-    let qb = [q[0].conj(), q[1].conj(), q[2].conj()];
-    let h20 = solve3(
-        &lin.characteristic_matrix(C64::new(0.0, 2.0 * omega)),
-        &b(&q, &q),
-    )
-    .ok_or_else(|| OnsetError::NoConvergence("resonant Hopf point (2iω is a root)".into()))?;
-    let h11 = solve3(&lin.characteristic_matrix(zero), &b(&q, &qb)).ok_or_else(|| {
-        OnsetError::NoConvergence("a zero root coincides with the Hopf point".into())
-    })?;
-    let mut sum = c(&q, &q, &qb);
-    let t1 = b(&qb, &h20);
-    let t2 = b(&q, &h11);
-    for k in 0..3 {
-        sum[k] += t1[k] + 2.0 * t2[k];
-    }
-    let c1 = 0.5 * dot(&pl, &sum);
-
-    // dλ/dV = −(∂ det/∂V)/(∂ det/∂λ) at λ = iω.
-    let dv = 1e-6 * speed;
-    let dd_dv = (linearise(p, speed + dv, load)?.characteristic(i_omega)
-        - linearise(p, speed - dv, load)?.characteristic(i_omega))
-        / (2.0 * dv);
-    let dl = 1e-6 * omega.max(1.0);
-    let dd_dl = (lin.characteristic(i_omega + dl) - lin.characteristic(i_omega - dl)) / (2.0 * dl);
-    let slope = (-dd_dv / dd_dl).re;
-
-    let l1 = c1.re / omega;
-    let scale = (lin.b_psi.abs() + lin.b_y1.abs() + lin.c_psi.abs() + lin.c_y1.abs())
-        .max(f64::MIN_POSITIVE);
-    let degenerate = lin.b_psi == 0.0 && lin.b_y1 == 0.0 && lin.c_psi == 0.0 && lin.c_y1 == 0.0
-        || c1.re.abs() < 1e-12 * scale * norm(&q).powi(2) * norm(&pl);
-    let criticality = if degenerate {
-        Criticality::Degenerate
-    } else if l1 < 0.0 {
-        Criticality::Supercritical
-    } else {
-        Criticality::Subcritical
-    };
-    let (amplitude_coefficient, branch_side) = if degenerate || slope == 0.0 {
-        ((f64::NAN, f64::NAN), 0)
-    } else {
-        let r_per_sqrt = (slope.abs() / c1.re.abs()).sqrt();
-        let side = if -slope / c1.re > 0.0 { 1 } else { -1 };
-        (
-            (
-                2.0 * q[0].norm() * r_per_sqrt,
-                2.0 * q[2].norm() * r_per_sqrt,
-            ),
-            side,
-        )
-    };
-    Ok(HopfPoint {
-        speed,
-        omega,
-        growth_rate_slope: slope,
-        c1: (c1.re, c1.im),
-        first_lyapunov: l1,
-        criticality,
-        amplitude_coefficient,
-        branch_side,
-        unstable_below: below,
-        unstable_above: above,
-    })
+    hopf::refine_crossing(&Gear::new(p, load)?, speed, omega)
 }
 
 /// A root of det Δ(λ) = 0 near `guess`, by Newton's method.
 pub fn root_near(lin: &Linearisation, guess: C64) -> Result<C64, OnsetError> {
-    let mut lambda = guess;
-    for _ in 0..100 {
-        let f = lin.characteristic(lambda);
-        let h = 1e-6 * lambda.norm().max(1.0);
-        let slope = (lin.characteristic(lambda + h) - lin.characteristic(lambda - h)) / (2.0 * h);
-        if slope.norm() == 0.0 {
-            break;
-        }
-        let step = f / slope;
-        lambda -= step;
-        if !(lambda.re.is_finite() && lambda.im.is_finite()) {
-            break;
-        }
-        if step.norm() <= 1e-13 * lambda.norm().max(1.0) {
-            return Ok(lambda);
-        }
-    }
-    Err(OnsetError::NoConvergence(format!(
-        "no characteristic root found near {guess}"
-    )))
+    hopf::root_near(&lin.linear(), guess)
 }
 
 /// Follows one characteristic root as the speed moves from `from_speed` (where it is
@@ -708,11 +410,12 @@ pub fn follow_root(
     root: C64,
     to_speed: f64,
 ) -> Result<C64, OnsetError> {
+    let gear = Gear::new(p, load)?;
     let steps = 200;
     let mut lambda = root;
     for k in 1..=steps {
         let v = from_speed + (to_speed - from_speed) * k as f64 / steps as f64;
-        lambda = root_near(&linearise(p, v, load)?, lambda)?;
+        lambda = hopf::root_near(&hopf::linearise(&gear, v)?, lambda)?;
     }
     Ok(lambda)
 }
@@ -734,55 +437,11 @@ pub fn hopf_points(
             "vertical load must be >= 0 N, got {load}"
         )));
     }
-    p.validate().map_err(OnsetError::Params)?;
-    let linearising = Linearising::new(p, load)?;
-    let count_at =
-        |v: f64| -> Result<usize, OnsetError> { Ok(unstable_count(&linearising.at(v)?)) };
-    let ratio = (hi / lo).powf(1.0 / (SCAN_POINTS - 1) as f64);
-    let mut points = Vec::new();
-    let mut v_prev = lo;
-    let mut c_prev = count_at(lo)?;
-    for k in 1..SCAN_POINTS {
-        let v = if k == SCAN_POINTS - 1 {
-            hi
-        } else {
-            lo * ratio.powi(k as i32)
-        };
-        let c = count_at(v)?;
-        if c != c_prev {
-            // Narrow the bracket on the root count, then polish with Newton.
-            let (mut a, mut b) = (v_prev, v);
-            for _ in 0..40 {
-                if b - a < 1e-7 * b {
-                    break;
-                }
-                let m = 0.5 * (a + b);
-                if count_at(m)? == c_prev {
-                    a = m;
-                } else {
-                    b = m;
-                }
-            }
-            // The roots themselves, for Newton's first frequency, only at the bracket.
-            let ca = count_unstable(&linearising.at(a)?);
-            let cb = count_unstable(&linearising.at(b)?);
-            let guess_omega = if cb.critical_omega > 0.0 {
-                cb.critical_omega
-            } else {
-                ca.critical_omega
-            };
-            let (vs, w) = refine_crossing(p, load, 0.5 * (a + b), guess_omega)?;
-            let vs = if (a - 1e-6 * b..=b + 1e-6 * b).contains(&vs) {
-                vs
-            } else {
-                0.5 * (a + b)
-            };
-            points.push(analyse_crossing(p, load, vs, w, ca.unstable, cb.unstable)?);
-        }
-        v_prev = v;
-        c_prev = c;
-    }
-    Ok(points)
+    let gear = Gear::new(p, load)?;
+    Ok(hopf::hopf_points(&gear, range)?
+        .into_iter()
+        .map(HopfPoint::of_gear)
+        .collect())
 }
 
 /// Number of characteristic roots in the right half-plane at one speed.
@@ -811,10 +470,32 @@ mod tests {
         let p = Parameters::default();
         let lin = linearise(&p, 20.0, 9000.0).unwrap();
         let ev = lin.jacobian_eigenvalues();
-        let m = lin.characteristic_matrix(ev[0]);
-        let q = null_vector(&m);
-        let r = mat_vec(&m, &q);
-        assert!(norm(&r) < 1e-8 * norm(&q) * 1e5, "{r:?}");
+        let m = lin.linear().characteristic_matrix(ev[0]);
+        let q = crate::hopf::null_vector(&m).unwrap();
+        let r = &m * &q;
+        assert!(r.norm() < 1e-8 * q.norm() * 1e5, "{r:?}");
+    }
+
+    /// The gear's shortcuts give what the generic path gives: the equilibrium solved once
+    /// is Newton's at each speed, and the Jacobians are the dual-number ones.
+    #[test]
+    fn the_gear_equilibrium_is_the_same_at_every_speed() {
+        for b0 in [0.0, 300.0, -800.0] {
+            let p = Parameters {
+                b0,
+                ..Parameters::default()
+            };
+            let gear = Gear::new(&p, 9000.0).unwrap();
+            for v in [0.5, 7.0, 30.0, 140.0] {
+                let x = crate::hopf::equilibrium_by_newton(&gear, v, &[0.0; 3]).unwrap();
+                for (a, b) in x.iter().zip(&gear.equilibrium) {
+                    assert!(
+                        (a - b).abs() <= 1e-14 * (1.0 + b.abs()),
+                        "b0 = {b0}, V = {v}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

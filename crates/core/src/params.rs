@@ -567,8 +567,9 @@ impl Parameters {
     }
 
     /// k(ψ) = b₃ψ³ + b₂ψ² + b₁ψ + b₀.
-    pub fn stiffness(&self, psi: f64) -> f64 {
-        ((self.b3 * psi + self.b2) * psi + self.b1) * psi + self.b0
+    #[inline]
+    pub fn stiffness<S: crate::scalar::Scalar>(&self, psi: S) -> S {
+        ((psi * self.b3 + self.b2) * psi + self.b1) * psi + self.b0
     }
 
     /// dk/dψ.

@@ -886,7 +886,8 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tyre::{ContactState, MomentExpansion, Somieski, TyreLoads};
+    use crate::scalar::{Dual64, HyperHyperDual64};
+    use crate::tyre::{ContactState, LawInputs, Somieski, TyreLoads};
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Arc;
 
@@ -933,11 +934,21 @@ mod tests {
             self.recorded_until = Some(step.t0 + step.h);
             self.steps.fetch_add(1, Ordering::Relaxed);
         }
-        fn steady_moment(&self, p: &Parameters, psi: f64, fz: f64) -> f64 {
-            self.inner.steady_moment(p, psi, fz)
+        fn law_dual(
+            &self,
+            p: &Parameters,
+            x: &LawInputs<Dual64>,
+            regime: Regime,
+        ) -> TyreLoads<Dual64> {
+            self.inner.law_dual(p, x, regime)
         }
-        fn moment_expansion(&self, p: &Parameters, psi_eq: f64, fz: f64) -> MomentExpansion {
-            self.inner.moment_expansion(p, psi_eq, fz)
+        fn law_hyper(
+            &self,
+            p: &Parameters,
+            x: &LawInputs<HyperHyperDual64>,
+            regime: Regime,
+        ) -> TyreLoads<HyperHyperDual64> {
+            self.inner.law_hyper(p, x, regime)
         }
         fn clone_box(&self) -> Box<dyn TyreModel> {
             Box::new(self.clone())

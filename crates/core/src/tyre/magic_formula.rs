@@ -19,10 +19,11 @@
 //! - aligning moment: K_z = c_Mα F_z, D_z = c_Mα F_z α_M/π (Somieski's peak moment),
 //!   so B_z = π/(C_z α_M); C_z and E_z are `mfCz`, `mfEz`.
 
-use super::{ContactState, MomentExpansion, Regime, TyreKind, TyreLoads, TyreModel};
+use super::{ContactState, LawInputs, Regime, TyreKind, TyreLoads, TyreModel};
 use crate::params::Parameters;
-// libm's, not the C library's: the FMU's results must not depend on the platform.
-use libm::{atan, sin};
+// Its sine and arctangent are libm's, not the C library's: the FMU's results must not
+// depend on the platform.
+use crate::scalar::Scalar;
 use std::f64::consts::PI;
 
 const KIND: TyreKind = TyreKind::registered("magic-formula");
@@ -36,61 +37,20 @@ struct Curve {
     curvature: f64,
 }
 
-/// A function's value and first three derivatives at a point.
-type Jet = [f64; 4];
-
 impl Curve {
-    fn value(&self, x: f64) -> f64 {
-        let bx = self.stiffness * x;
+    #[inline]
+    fn value<S: Scalar>(&self, x: S) -> S {
+        let bx = x * self.stiffness;
         // With no curvature (E = 0, the default) the inner arctangent is multiplied by
         // zero: for finite x, bx − 0·(bx − arctan bx) is bx to the bit, so it is not
         // computed (it was a third of the model's time).
         let v = if self.curvature == 0.0 && self.curvature.is_sign_positive() {
             bx
         } else {
-            bx - self.curvature * (bx - atan(bx))
+            bx - (bx - bx.atan()) * self.curvature
         };
-        self.peak_per_load * sin(self.shape * atan(v))
+        (v.atan() * self.shape).sin() * self.peak_per_load
     }
-
-    /// The value and derivatives in x, by the chain rule through each stage (Faà di
-    /// Bruno to third order): for the onset analysis's expansion of the moment.
-    fn jet(&self, x: f64) -> Jet {
-        let (b, c, e) = (self.stiffness, self.shape, self.curvature);
-        let bx = b * x;
-        let u: Jet = [bx, b, 0.0, 0.0];
-        let inner = compose(&u, atan_derivatives(bx));
-        // v = B x − E (B x − arctan(B x)) = (1 − E) B x + E arctan(B x)
-        let mut v: Jet = std::array::from_fn(|k| (1.0 - e) * u[k] + e * inner[k]);
-        // The value as `value` rounds it, so that the jet's value is the load's.
-        v[0] = bx - e * (bx - atan(bx));
-        let w = compose(&v, atan_derivatives(v[0]));
-        let phase: Jet = w.map(|d| c * d);
-        let (s, co) = (sin(phase[0]), libm::cos(phase[0]));
-        compose(&phase, [s, co, -s, -co]).map(|d| self.peak_per_load * d)
-    }
-}
-
-/// arctan and its first three derivatives at z.
-fn atan_derivatives(z: f64) -> Jet {
-    let q = 1.0 / (1.0 + z * z);
-    [
-        atan(z),
-        q,
-        -2.0 * z * q * q,
-        (6.0 * z * z - 2.0) * q * q * q,
-    ]
-}
-
-/// Derivatives of φ(f(x)) from those of f (`inner`) and of φ at f(x) (`outer`).
-fn compose(inner: &Jet, outer: Jet) -> Jet {
-    let [_, f1, f2, f3] = *inner;
-    [
-        outer[0],
-        outer[1] * f1,
-        outer[1] * f2 + outer[2] * f1 * f1,
-        outer[1] * f3 + 3.0 * outer[2] * f1 * f2 + outer[3] * f1 * f1 * f1,
-    ]
 }
 
 /// The two curves, worked out from the parameters when they are set.
@@ -106,6 +66,15 @@ impl MagicFormula {
         let mut tyre = MagicFormula::default();
         tyre.configure(p);
         tyre
+    }
+
+    #[inline]
+    fn law<S: Scalar>(&self, _p: &Parameters, x: &LawInputs<S>, _regime: Regime) -> TyreLoads<S> {
+        let alpha = x.y1 * self.inverse_sigma;
+        TyreLoads {
+            fy: x.fz * self.side_force.value(alpha),
+            mz: x.fz * self.aligning_moment.value(alpha),
+        }
     }
 }
 
@@ -130,38 +99,11 @@ impl TyreModel for MagicFormula {
         };
     }
 
-    fn loads(&self, _p: &Parameters, x: &ContactState, _regime: Regime) -> TyreLoads {
-        let alpha = x.y1 * self.inverse_sigma;
-        TyreLoads {
-            fy: x.fz * self.side_force.value(alpha),
-            mz: x.fz * self.aligning_moment.value(alpha),
-        }
+    fn loads(&self, p: &Parameters, x: &ContactState, regime: Regime) -> TyreLoads {
+        self.law(p, &LawInputs::of(x, 0.0), regime)
     }
 
-    fn steady_moment(&self, p: &Parameters, psi: f64, fz: f64) -> f64 {
-        // Settled string: y₁ = σψ, so α = ψ.
-        let tyre = MagicFormula::new(p);
-        let loads = TyreLoads {
-            fy: fz * tyre.side_force.value(psi),
-            mz: fz * tyre.aligning_moment.value(psi),
-        };
-        loads.swivel_moment(p.e)
-    }
-
-    fn moment_expansion(&self, p: &Parameters, psi_eq: f64, fz: f64) -> MomentExpansion {
-        let tyre = MagicFormula::new(p);
-        let fy = tyre.side_force.jet(psi_eq);
-        let mz = tyre.aligning_moment.jet(psi_eq);
-        // M_s = M_z − e F_y in α; each α-derivative brings 1/σ in y₁.
-        let ms = |k: usize| fz * (mz[k] - p.e * fy[k]) * tyre.inverse_sigma.powi(k as i32);
-        MomentExpansion {
-            d_psi: 0.0,
-            d_y1: ms(1),
-            d2_y1: ms(2),
-            d3_y1: ms(3),
-            delayed: None,
-        }
-    }
+    crate::tyre_law_entries!();
 
     fn clone_box(&self) -> Box<dyn TyreModel> {
         Box::new(*self)
@@ -173,7 +115,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_jet_matches_finite_differences_of_the_curve() {
+    fn dual_numbers_match_finite_differences_of_the_curve() {
         let curve = Curve {
             stiffness: 7.3,
             shape: 1.4,
@@ -190,7 +132,8 @@ mod tests {
             ]
         };
         for x in [-0.3, -0.02, 0.0, 0.05, 0.4] {
-            let j = curve.jet(x);
+            let d = curve.value(crate::scalar::seeded(x, 1.0, 1.0, 1.0));
+            let j = [d.re, d.eps1, d.eps1eps2, d.eps1eps2eps3];
             assert_eq!(j[0], curve.value(x));
             let (coarse, fine) = (central(x, 2e-3), central(x, 1e-3));
             for k in 0..3 {

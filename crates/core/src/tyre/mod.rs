@@ -19,6 +19,7 @@ pub use von_schlippe::{DelayHistory, VonSchlippe};
 use crate::codec::{DecodeError, Reader, Writer};
 use crate::integrator::DenseOutput;
 use crate::params::Parameters;
+use crate::scalar::{Dual64, HyperHyperDual64, Scalar};
 use std::fmt;
 
 /// Which branch of each piecewise load law is in force: bit i is set when switching
@@ -39,38 +40,128 @@ pub struct ContactState {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TyreLoads {
-    pub fy: f64,
-    pub mz: f64,
+pub struct TyreLoads<S = f64> {
+    pub fy: S,
+    pub mz: S,
 }
 
-impl TyreLoads {
+impl<S: Scalar> TyreLoads<S> {
     /// The tyre moment about the swivel axis, M_s = M_z − e·F_y.
-    pub fn swivel_moment(&self, caster: f64) -> f64 {
-        self.mz - caster * self.fy
+    #[inline]
+    pub fn swivel_moment(&self, caster: f64) -> S {
+        self.mz - self.fy * caster
     }
 }
 
-/// A delayed contribution to M_s: `gain · (y₁ + psi_weight·ψ)` evaluated `distance`
-/// of travel ago.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DelayedTerm {
-    pub gain: f64,
-    pub psi_weight: f64,
-    pub distance: f64,
+/// What a load law reads, in any scalar: the present state and, for a tyre with a
+/// memory, its front contact position [`TyreModel::front_dual`] a travelled
+/// distance [`TyreModel::delay_distance`] ago.
+#[derive(Debug, Clone, Copy)]
+pub struct LawInputs<S> {
+    pub psi: S,
+    pub psi_dot: S,
+    pub y1: S,
+    pub fz: S,
+    pub delayed_front: S,
 }
 
-/// Taylor expansion of M_s about a straight-running equilibrium, for the onset analysis.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MomentExpansion {
-    /// ∂M_s/∂ψ at the present instant.
-    pub d_psi: f64,
-    /// ∂M_s/∂y₁ at the present instant.
-    pub d_y1: f64,
-    /// ∂²M_s/∂y₁² and ∂³M_s/∂y₁³: the tyre's own nonlinearity (instantaneous in y₁).
-    pub d2_y1: f64,
-    pub d3_y1: f64,
-    pub delayed: Option<DelayedTerm>,
+impl LawInputs<f64> {
+    /// A contact state's inputs, with the delayed front position looked up elsewhere.
+    #[inline(always)]
+    pub fn of(x: &ContactState, delayed_front: f64) -> Self {
+        LawInputs {
+            psi: x.psi,
+            psi_dot: x.psi_dot,
+            y1: x.y1,
+            fz: x.fz,
+            delayed_front,
+        }
+    }
+}
+
+/// The trait's entries for each [`Scalar`] of a tyre whose load law is written once,
+/// as `fn law<S: Scalar>(&self, &Parameters, &LawInputs<S>, Regime) -> TyreLoads<S>`,
+/// and (for a tyre with memory) `fn front<S: Scalar>(&self, &Parameters, S, S) -> S`
+/// giving Y₁ from ψ and y₁. Used inside `impl TyreModel for …`.
+#[macro_export]
+macro_rules! tyre_law_entries {
+    () => {
+        fn law_dual(
+            &self,
+            p: &$crate::params::Parameters,
+            x: &$crate::tyre::LawInputs<$crate::scalar::Dual64>,
+            regime: $crate::tyre::Regime,
+        ) -> $crate::tyre::TyreLoads<$crate::scalar::Dual64> {
+            self.law(p, x, regime)
+        }
+        fn law_hyper(
+            &self,
+            p: &$crate::params::Parameters,
+            x: &$crate::tyre::LawInputs<$crate::scalar::HyperHyperDual64>,
+            regime: $crate::tyre::Regime,
+        ) -> $crate::tyre::TyreLoads<$crate::scalar::HyperHyperDual64> {
+            self.law(p, x, regime)
+        }
+    };
+    (with memory) => {
+        $crate::tyre_law_entries!();
+        fn front_dual(
+            &self,
+            p: &$crate::params::Parameters,
+            psi: $crate::scalar::Dual64,
+            y1: $crate::scalar::Dual64,
+        ) -> $crate::scalar::Dual64 {
+            self.front(p, psi, y1)
+        }
+        fn front_hyper(
+            &self,
+            p: &$crate::params::Parameters,
+            psi: $crate::scalar::HyperHyperDual64,
+            y1: $crate::scalar::HyperHyperDual64,
+        ) -> $crate::scalar::HyperHyperDual64 {
+            self.front(p, psi, y1)
+        }
+    };
+}
+
+/// A [`Scalar`] a tyre's load law can be evaluated in: dispatches to the trait entry
+/// of that scalar, so that code generic over the scalar reaches a `dyn TyreModel`.
+pub trait LawScalar: Scalar {
+    fn law(
+        tyre: &dyn TyreModel,
+        p: &Parameters,
+        x: &LawInputs<Self>,
+        regime: Regime,
+    ) -> TyreLoads<Self>;
+    fn front(tyre: &dyn TyreModel, p: &Parameters, psi: Self, y1: Self) -> Self;
+}
+
+impl LawScalar for Dual64 {
+    fn law(
+        tyre: &dyn TyreModel,
+        p: &Parameters,
+        x: &LawInputs<Self>,
+        regime: Regime,
+    ) -> TyreLoads<Self> {
+        tyre.law_dual(p, x, regime)
+    }
+    fn front(tyre: &dyn TyreModel, p: &Parameters, psi: Self, y1: Self) -> Self {
+        tyre.front_dual(p, psi, y1)
+    }
+}
+
+impl LawScalar for HyperHyperDual64 {
+    fn law(
+        tyre: &dyn TyreModel,
+        p: &Parameters,
+        x: &LawInputs<Self>,
+        regime: Regime,
+    ) -> TyreLoads<Self> {
+        tyre.law_hyper(p, x, regime)
+    }
+    fn front(tyre: &dyn TyreModel, p: &Parameters, psi: Self, y1: Self) -> Self {
+        tyre.front_hyper(p, psi, y1)
+    }
 }
 
 /// The interface every tyre model implements.
@@ -142,11 +233,34 @@ pub trait TyreModel: Send + Sync + fmt::Debug {
         0
     }
 
-    /// M_s when the gear runs straight at a constant yaw angle ψ (all transients settled).
-    fn steady_moment(&self, p: &Parameters, psi: f64, fz: f64) -> f64;
+    /// The load law in dual numbers (see [`tyre_law_entries`]): the analysis's exact
+    /// derivatives of the same law [`TyreModel::loads`] evaluates.
+    fn law_dual(&self, p: &Parameters, x: &LawInputs<Dual64>, regime: Regime) -> TyreLoads<Dual64>;
+    fn law_hyper(
+        &self,
+        p: &Parameters,
+        x: &LawInputs<HyperHyperDual64>,
+        regime: Regime,
+    ) -> TyreLoads<HyperHyperDual64>;
 
-    /// Expansion of M_s about the steady state at yaw angle `psi_eq`.
-    fn moment_expansion(&self, p: &Parameters, psi_eq: f64, fz: f64) -> MomentExpansion;
+    /// The travelled distance over which the front contact position is remembered
+    /// (None for a tyre without memory).
+    fn delay_distance(&self, _p: &Parameters) -> Option<f64> {
+        None
+    }
+
+    /// The front contact position Y₁ the memory records, from ψ and y₁.
+    fn front_dual(&self, _p: &Parameters, _psi: Dual64, _y1: Dual64) -> Dual64 {
+        Dual64::constant(0.0)
+    }
+    fn front_hyper(
+        &self,
+        _p: &Parameters,
+        _psi: HyperHyperDual64,
+        _y1: HyperHyperDual64,
+    ) -> HyperHyperDual64 {
+        HyperHyperDual64::constant(0.0)
+    }
 
     fn write_memory(&self, _w: &mut Writer) {}
     fn read_memory(&mut self, _r: &mut Reader) -> Result<(), DecodeError> {

@@ -257,10 +257,7 @@ mod tests {
             if caps.memory == Memory::None {
                 assert!(!tyre.records_steps(), "{kind}");
                 assert_eq!(tyre.memory_len(), 0, "{kind}");
-                assert!(
-                    tyre.moment_expansion(&p, 0.0, 9000.0).delayed.is_none(),
-                    "{kind}"
-                );
+                assert!(tyre.delay_distance(&p).is_none(), "{kind}");
             }
             if caps.loads_depend_on != LoadDependence::FrontDeflectionOnly {
                 continue;

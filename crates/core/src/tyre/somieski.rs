@@ -1,8 +1,9 @@
 //! Somieski's nonlinear tyre: side force linear in the slip angle up to α_F and constant
 //! beyond, aligning moment a half sine that vanishes beyond α_M. No memory.
 
-use super::{ContactState, MomentExpansion, Regime, TyreLoads, TyreModel};
+use super::{ContactState, LawInputs, Regime, TyreLoads, TyreModel};
 use crate::params::{Parameters, TyreKind};
+use crate::scalar::Scalar;
 use std::f64::consts::PI;
 
 /// The load laws' constants, worked out from the parameters when they are set, so that
@@ -33,8 +34,19 @@ impl Somieski {
         tyre
     }
 
-    fn side_force(p: &Parameters, alpha: f64, fz: f64, regime: Regime) -> f64 {
-        let slope = p.c_f_alpha * fz;
+    /// The load laws, with their branches held at `regime`.
+    #[inline]
+    fn law<S: Scalar>(&self, p: &Parameters, x: &LawInputs<S>, regime: Regime) -> TyreLoads<S> {
+        let alpha = x.y1 * self.inverse_sigma;
+        TyreLoads {
+            fy: Self::side_force(p, alpha, x.fz, regime),
+            mz: self.aligning_moment(alpha, x.fz, regime),
+        }
+    }
+
+    #[inline]
+    fn side_force<S: Scalar>(p: &Parameters, alpha: S, fz: S, regime: Regime) -> S {
+        let slope = fz * p.c_f_alpha;
         if bit(regime, ABOVE_POS_ALPHA_F) {
             slope * p.alpha_f
         } else if !bit(regime, ABOVE_NEG_ALPHA_F) {
@@ -44,37 +56,29 @@ impl Somieski {
         }
     }
 
-    fn aligning_moment(&self, alpha: f64, fz: f64, regime: Regime) -> f64 {
+    #[inline]
+    fn aligning_moment<S: Scalar>(&self, alpha: S, fz: S, regime: Regime) -> S {
         let inside = bit(regime, ABOVE_NEG_ALPHA_M) && !bit(regime, ABOVE_POS_ALPHA_M);
         if inside {
-            let phase = self.phase_per_slip * alpha;
-            if !phase.is_finite() {
+            let phase = alpha * self.phase_per_slip;
+            if !phase.re().is_finite() {
                 // A (denormal) alphaM so small that a state within the kink tolerance
                 // of ±alphaM overflows the phase: the law is bounded by
                 // |c_Malpha·Fz·alphaM/π| ≈ 0 there, and 0 is its value at the kink.
-                return 0.0;
+                return S::constant(0.0);
             }
-            self.moment_per_load * fz * sine(phase)
+            fz * self.moment_per_load
+                * phase.apply(sine, |x| {
+                    let (s, c) = (libm::sin(x), libm::cos(x));
+                    [c, -s, -c]
+                })
         } else {
-            0.0
+            S::constant(0.0)
         }
     }
 
     fn slip(&self, x: &ContactState) -> f64 {
         x.y1 * self.inverse_sigma
-    }
-
-    fn regime_at_alpha(p: &Parameters, alpha: f64) -> Regime {
-        let g = [
-            alpha - p.alpha_f,
-            alpha + p.alpha_f,
-            alpha - p.alpha_m,
-            alpha + p.alpha_m,
-        ];
-        g.iter()
-            .enumerate()
-            .filter(|(_, v)| **v > 0.0)
-            .fold(0, |r, (i, _)| r | (1 << i))
     }
 }
 
@@ -178,12 +182,10 @@ impl TyreModel for Somieski {
     }
 
     fn loads(&self, p: &Parameters, x: &ContactState, regime: Regime) -> TyreLoads {
-        let alpha = self.slip(x);
-        TyreLoads {
-            fy: Self::side_force(p, alpha, x.fz, regime),
-            mz: self.aligning_moment(alpha, x.fz, regime),
-        }
+        self.law(p, &LawInputs::of(x, 0.0), regime)
     }
+
+    crate::tyre_law_entries!();
 
     fn switching_count(&self) -> usize {
         4
@@ -204,41 +206,6 @@ impl TyreModel for Somieski {
         [p.alpha_f, -p.alpha_f, p.alpha_m, -p.alpha_m]
             .iter()
             .any(|&threshold| lo <= threshold && threshold <= hi)
-    }
-
-    fn steady_moment(&self, p: &Parameters, psi: f64, fz: f64) -> f64 {
-        // Settled string: y₁ = σψ, so α = ψ.
-        let regime = Self::regime_at_alpha(p, psi);
-        let loads = TyreLoads {
-            fy: Self::side_force(p, psi, fz, regime),
-            mz: Somieski::new(p).aligning_moment(psi, fz, regime),
-        };
-        loads.swivel_moment(p.e)
-    }
-
-    fn moment_expansion(&self, p: &Parameters, psi_eq: f64, fz: f64) -> MomentExpansion {
-        let alpha = psi_eq;
-        let regime = Self::regime_at_alpha(p, alpha);
-        let linear_fy = bit(regime, ABOVE_NEG_ALPHA_F) && !bit(regime, ABOVE_POS_ALPHA_F);
-        let inside_mz = bit(regime, ABOVE_NEG_ALPHA_M) && !bit(regime, ABOVE_POS_ALPHA_M);
-        let dfy = if linear_fy { p.c_f_alpha * fz } else { 0.0 };
-        // Derivatives of M_z in α; each α-derivative brings 1/σ in y₁.
-        let w = PI / p.alpha_m;
-        let cm = p.c_m_alpha * fz;
-        let (m1, m2, m3) = if inside_mz {
-            let (s, c) = (w * alpha).sin_cos();
-            (cm * c, -cm * w * s, -cm * w * w * c)
-        } else {
-            (0.0, 0.0, 0.0)
-        };
-        let inv = 1.0 / p.sigma;
-        MomentExpansion {
-            d_psi: 0.0,
-            d_y1: (m1 - p.e * dfy) * inv,
-            d2_y1: m2 * inv * inv,
-            d3_y1: m3 * inv * inv * inv,
-            delayed: None,
-        }
     }
 
     fn clone_box(&self) -> Box<dyn TyreModel> {
@@ -318,24 +285,41 @@ mod tests {
         assert!((l.fy - 20.0 * 9000.0 * alpha).abs() < 1e-9);
     }
 
+    /// The load law in hyper-dual numbers against its derivatives worked out by hand:
+    /// M_s = c_Mα F_z (α_M/π) sin(πα/α_M) − e c_Fα F_z α inside both kinks, α = y₁/σ.
     #[test]
-    fn expansion_matches_finite_differences() {
+    fn dual_numbers_give_the_hand_derived_derivatives_of_the_moment() {
+        use crate::scalar::{seeded, HyperHyperDual64 as H};
         let p = Parameters::default();
         let t = Somieski::new(&p);
-        let m = t.moment_expansion(&p, 0.0, 9000.0);
-        let ms = |y1: f64| {
-            let x = at(y1);
-            t.loads(&p, &x, t.regime_of(&p, &x)).swivel_moment(p.e)
-        };
-        let h = 1e-4;
-        let d1 = (ms(h) - ms(-h)) / (2.0 * h);
-        let d3 = (ms(2.0 * h) - 2.0 * ms(h) + 2.0 * ms(-h) - ms(-2.0 * h)) / (2.0 * h * h * h);
-        assert!((d1 - m.d_y1).abs() < 1e-5 * m.d_y1.abs());
-        assert!(
-            (d3 - m.d3_y1).abs() < 1e-3 * m.d3_y1.abs(),
-            "{d3} {}",
-            m.d3_y1
-        );
-        assert_eq!(m.d2_y1, 0.0);
+        let fz = 9000.0;
+        for alpha in [0.0, 0.02, -0.05, 0.08] {
+            let y1 = alpha * p.sigma;
+            let inputs = LawInputs {
+                psi: H::constant(0.0),
+                psi_dot: H::constant(0.0),
+                y1: seeded(y1, 1.0, 1.0, 1.0),
+                fz: H::constant(fz),
+                delayed_front: H::constant(0.0),
+            };
+            let regime = t.regime_of(&p, &at(y1));
+            let ms = t.law(&p, &inputs, regime).swivel_moment(p.e);
+            let w = PI / p.alpha_m;
+            let cm = p.c_m_alpha * fz;
+            let linear_fy = alpha.abs() <= p.alpha_f;
+            let dfy = if linear_fy { p.c_f_alpha * fz } else { 0.0 };
+            let s3 = p.sigma.powi(3);
+            let d1 = (cm * (w * alpha).cos() - p.e * dfy) / p.sigma;
+            let d2 = -cm * w * (w * alpha).sin() / (p.sigma * p.sigma);
+            let d3 = -cm * w * w * (w * alpha).cos() / s3;
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+            assert!(close(ms.eps1, d1), "{alpha}: {} vs {d1}", ms.eps1);
+            assert!(close(ms.eps1eps2, d2), "{alpha}: {} vs {d2}", ms.eps1eps2);
+            assert!(
+                close(ms.eps1eps2eps3, d3),
+                "{alpha}: {} vs {d3}",
+                ms.eps1eps2eps3
+            );
+        }
     }
 }

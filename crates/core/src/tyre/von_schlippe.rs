@@ -6,13 +6,14 @@
 //! distance s as the integrator's own dense output, step by step, so reading Y₁(s − 2a)
 //! is as accurate as the integration itself.
 
-use super::{ContactState, DelayedTerm, MomentExpansion, Regime, TyreLoads, TyreModel};
+use super::{ContactState, LawInputs, Regime, TyreLoads, TyreModel};
 use crate::codec::{DecodeError, Reader, Writer};
 use crate::integrator::{
     eval_dense, eval_dense_short_chain, eval_dense_slope, DenseCoefficients, DenseOutput,
     DENSE_TERMS,
 };
 use crate::params::{Parameters, TyreKind};
+use crate::scalar::Scalar;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 const PSI: usize = 0;
@@ -360,6 +361,7 @@ pub struct VonSchlippe {
     gains: (f64, f64),
     delay: f64,
     rear_psi_weight: f64,
+    front_psi_weight: f64,
 }
 
 /// Load gains of the string: F_y = gain_f·(y₁ + y₂), M_z = gain_m·(y₁ − y₂).
@@ -376,33 +378,34 @@ impl VonSchlippe {
             gains: (0.0, 0.0),
             delay: 0.0,
             rear_psi_weight: 0.0,
+            front_psi_weight: 0.0,
         };
         tyre.configure(p);
         tyre
     }
 
-    /// Y₁, the front contact point in the gear frame.
-    fn front_position(p: &Parameters, psi: f64, y1: f64) -> f64 {
-        y1 + p.kinematics.sign() * psi * (p.e - p.a)
+    /// Y₁, the front contact point in the gear frame: what the memory records.
+    #[inline]
+    fn front<S: Scalar>(&self, _p: &Parameters, psi: S, y1: S) -> S {
+        y1 + psi * self.front_psi_weight
     }
 
-    /// y₂ from the delayed front position Y₂.
-    fn rear_deflection(p: &Parameters, psi: f64, delayed_front: f64) -> f64 {
-        delayed_front - p.kinematics.sign() * psi * (p.e + p.a)
-    }
-
-    fn string_loads(p: &Parameters, y1: f64, y2: f64) -> TyreLoads {
-        let (gain_f, gain_m) = gains(p);
+    /// The string's loads, the rear deflection y₂ = Y₂ − s·ψ(e + a) from the delayed
+    /// front position Y₂.
+    #[inline]
+    fn law<S: Scalar>(&self, _p: &Parameters, x: &LawInputs<S>, _regime: Regime) -> TyreLoads<S> {
+        let y2 = x.delayed_front - x.psi * self.rear_psi_weight;
+        let (gain_f, gain_m) = self.gains;
         TyreLoads {
-            fy: gain_f * (y1 + y2),
-            mz: gain_m * (y1 - y2),
+            fy: (x.y1 + y2) * gain_f,
+            mz: (x.y1 - y2) * gain_m,
         }
     }
 
     /// The rear contact deflection y₂ at the given state.
     pub fn rear_at(&self, p: &Parameters, x: &ContactState) -> f64 {
         let delayed = self.history.value_at(x.s - 2.0 * p.a);
-        Self::rear_deflection(p, x.psi, delayed)
+        delayed - x.psi * self.rear_psi_weight
     }
 
     pub fn history(&self) -> &DelayHistory {
@@ -419,23 +422,22 @@ impl TyreModel for VonSchlippe {
         self.gains = gains(p);
         self.delay = 2.0 * p.a;
         self.rear_psi_weight = p.kinematics.sign() * (p.e + p.a);
+        self.front_psi_weight = p.kinematics.sign() * (p.e - p.a);
     }
 
-    fn loads(&self, _p: &Parameters, x: &ContactState, _regime: Regime) -> TyreLoads {
-        // As string_loads(p, y1, rear_at(p, x)), from the values configure() keeps: the
-        // same operations on the same numbers (the sign is ±1, so where it multiplies
-        // does not round), hence the same bits.
+    fn loads(&self, p: &Parameters, x: &ContactState, regime: Regime) -> TyreLoads {
         let delayed = self.history.value_at(x.s - self.delay);
-        let y2 = delayed - x.psi * self.rear_psi_weight;
-        let (gain_f, gain_m) = self.gains;
-        TyreLoads {
-            fy: gain_f * (x.y1 + y2),
-            mz: gain_m * (x.y1 - y2),
-        }
+        self.law(p, &LawInputs::of(x, delayed), regime)
+    }
+
+    crate::tyre_law_entries!(with memory);
+
+    fn delay_distance(&self, _p: &Parameters) -> Option<f64> {
+        Some(self.delay)
     }
 
     fn reset(&mut self, p: &Parameters, x: &ContactState) {
-        let front = Self::front_position(p, x.psi, x.y1);
+        let front = self.front(p, x.psi, x.y1);
         self.history.reset(x.s, front, 2.0 * p.a);
     }
 
@@ -443,8 +445,8 @@ impl TyreModel for VonSchlippe {
         true
     }
 
-    fn accept_step(&mut self, p: &Parameters, step: &DenseOutput) {
-        let w = p.kinematics.sign() * (p.e - p.a);
+    fn accept_step(&mut self, _p: &Parameters, step: &DenseOutput) {
+        let w = self.front_psi_weight;
         let mut front = [0.0; DENSE_TERMS];
         for (k, f) in front.iter_mut().enumerate() {
             *f = step.coeff[Y1][k] + w * step.coeff[PSI][k];
@@ -471,29 +473,6 @@ impl TyreModel for VonSchlippe {
 
     fn memory_len(&self) -> usize {
         self.history.len()
-    }
-
-    fn steady_moment(&self, p: &Parameters, psi: f64, _fz: f64) -> f64 {
-        let y1 = p.sigma * psi;
-        let y2 = Self::rear_deflection(p, psi, Self::front_position(p, psi, y1));
-        Self::string_loads(p, y1, y2).swivel_moment(p.e)
-    }
-
-    fn moment_expansion(&self, p: &Parameters, _psi_eq: f64, _fz: f64) -> MomentExpansion {
-        let (gain_f, gain_m) = gains(p);
-        let q = p.kinematics.sign();
-        let d_y2 = -gain_m - p.e * gain_f;
-        MomentExpansion {
-            d_psi: d_y2 * (-q * (p.e + p.a)),
-            d_y1: gain_m - p.e * gain_f,
-            d2_y1: 0.0,
-            d3_y1: 0.0,
-            delayed: Some(DelayedTerm {
-                gain: d_y2,
-                psi_weight: q * (p.e - p.a),
-                distance: 2.0 * p.a,
-            }),
-        }
     }
 
     fn write_memory(&self, w: &mut Writer) {
@@ -604,10 +583,19 @@ mod tests {
                 ..Parameters::default()
             };
             let y1 = p.sigma * psi;
-            let y2 =
-                VonSchlippe::rear_deflection(&p, psi, VonSchlippe::front_position(&p, psi, y1));
+            let tyre = VonSchlippe::new(&p);
+            // A straight trace: the front position a contact length ago is today's.
+            let front = tyre.front(&p, psi, y1);
+            let y2 = front - psi * tyre.rear_psi_weight;
             assert!((y2 - y2_expected).abs() < 1e-15, "{kin:?}: {y2}");
-            let m = VonSchlippe::new(&p).steady_moment(&p, psi, 9000.0);
+            let inputs = LawInputs {
+                psi,
+                psi_dot: 0.0,
+                y1,
+                fz: 9000.0,
+                delayed_front: front,
+            };
+            let m = tyre.law(&p, &inputs, 0).swivel_moment(p.e);
             assert_eq!(m.signum(), moment_sign, "{kin:?}: {m}");
         }
     }
