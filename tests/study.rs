@@ -667,3 +667,28 @@ fn plots_are_written_for_a_two_parameter_grid() {
         assert!(stderr.contains(name), "{stderr}");
     }
 }
+
+/// Every subcommand that writes a table takes `--csv FILE`; the study's earlier `--out`
+/// still works and writes the same bytes.
+#[test]
+fn the_table_goes_to_csv_and_out_alike() {
+    let dir = scratch("csv-alias");
+    let mut tables = Vec::new();
+    for flag in ["--csv", "--out"] {
+        let path = dir.join(format!("results{flag}.csv"));
+        let (code, stdout, stderr) = shimmy(&[
+            "study",
+            "--vary",
+            "sigma=0.25:0.35:3",
+            "--design",
+            "grid",
+            flag,
+            &path.to_string_lossy(),
+        ]);
+        assert_eq!(code, 0, "{flag}: {stderr}");
+        assert!(stdout.is_empty(), "{flag}");
+        tables.push(std::fs::read(&path).expect("table"));
+    }
+    assert_eq!(rows(&String::from_utf8_lossy(&tables[0])).len(), 3);
+    assert_eq!(tables[0], tables[1]);
+}

@@ -74,8 +74,9 @@ pub struct StudyArgs {
     /// Vertical load F_z (N).
     #[arg(long, default_value_t = DEFAULT_LOAD, allow_hyphen_values = true)]
     load: f64,
-    /// Write the results (CSV, one row per case) here instead of standard output.
-    #[arg(long, value_name = "FILE")]
+    /// Write the results (CSV, one row per case) here instead of standard output
+    /// (`--csv`, as every subcommand that writes a table; `--out` also works).
+    #[arg(long = "csv", visible_alias = "out", value_name = "FILE")]
     out: Option<PathBuf>,
     /// Write the figures (PNG) into this directory.
     #[arg(long, value_name = "DIR")]
