@@ -349,7 +349,7 @@ fn somieski_monodromy_has_the_trivial_multiplier_and_liouvilles_determinant() {
     }
 }
 
-/// The harmonic-balance cycle solves the von Schlippe equations exactly as MODEL.md
+/// The harmonic-balance cycle solves the von Schlippe equations exactly as docs/model.md
 /// writes them (evaluated here from those formulas, not from the linearisation the
 /// harmonic balance is built on): residuals of the ψ̈ and ẏ₁ equations, with the rear
 /// point read one delay 2a/V back on the same cycle, are at round-off level.

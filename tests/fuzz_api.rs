@@ -19,7 +19,7 @@
 //! across instances and after their instance was freed.
 //!
 //! The expected return code of every call comes from a model of the FMI 2.0 CS state
-//! machine written here from the standard (`shared/FMI2-CS.md`), independent of the
+//! machine written here from the standard (FMI 2.0, section 4.2.4), independent of the
 //! implementation's table. Checked after every call:
 //! - nothing panics or aborts (a panic caught at the boundary shows as fmi2Fatal,
 //!   which is also a failure here);
@@ -170,7 +170,7 @@ const ALL_F: [F; 34] = [
     F::GetStringStatus,
 ];
 
-/// FMI 2.0 CS, section 4.2.4 (as summarised in shared/FMI2-CS.md).
+/// FMI 2.0 CS, section 4.2.4.
 fn allowed(f: F, s: S) -> bool {
     use S::*;
     let getters = matches!(

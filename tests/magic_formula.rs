@@ -4,7 +4,7 @@
 //! - its onset speed and frequency against Somieski's and against the Routh–Hurwitz
 //!   condition of the linearised gear written out here (the two tyres have the same
 //!   slopes at α = 0, so the same linearisation);
-//! - its side force and aligning moment against the formula of MODEL.md / the README,
+//! - its side force and aligning moment against the formula of docs/model.md,
 //!   coded here again with the standard library's `atan` and `sin`, and against the
 //!   properties the formula's coefficients are chosen for (slopes at the origin, peaks
 //!   equal to Somieski's, odd symmetry);
@@ -138,7 +138,7 @@ fn pacejka(d: f64, c: f64, b: f64, e: f64, x: f64) -> f64 {
     d * (c * (bx - e * (bx - bx.atan())).atan()).sin()
 }
 
-/// F_y and M_z of MODEL.md's Magic Formula tyre (README, "The model") at slip angle α.
+/// F_y and M_z of the Magic Formula tyre of docs/model.md at slip angle α.
 fn expected_loads(p: &Parameters, fz: f64, alpha: f64) -> (f64, f64) {
     let by = 1.0 / (p.mf_cy * p.alpha_f);
     let bz = PI / (p.mf_cz * p.alpha_m);

@@ -173,7 +173,7 @@ fn the_default_gear_reproduces_the_documented_onsets_and_the_statuses_are_report
     let path = cases.to_string_lossy().into_owned();
     let (rows, _) = study_ok(&["study", "--cases", &path]);
     assert_eq!(rows.len(), 6);
-    // README: Somieski 18.642980 m/s, von Schlippe (published signs) 19.446551 m/s.
+    // docs/model.md: Somieski 18.642980 m/s, von Schlippe (published signs) 19.446551 m/s.
     let close = |row: &HashMap<String, String>, v: f64| {
         assert_eq!(row["status"], "ok", "{row:?}");
         assert!((num(row, "onset_speed") - v).abs() < 1e-6, "{row:?}");

@@ -1,12 +1,12 @@
 //! The onset of the linear-region Somieski gear (and of any tyre with Somieski's slopes at
 //! zero slip) from the Routh–Hurwitz condition of its cubic characteristic polynomial,
-//! written out by hand from MODEL.md: a reference that shares no code with `onset.rs`,
+//! written out by hand from docs/model.md: a reference that shares no code with `onset.rs`,
 //! for tests/onset.rs and tests/magic_formula.rs.
 
 use nose_gear_shimmy::params::Parameters;
 
 /// Routh–Hurwitz for λ³ + a₂λ² + a₁λ + a₀ of the linear-region Somieski model,
-/// coefficients written out by hand from the equations of MODEL.md:
+/// coefficients written out by hand from the equations of docs/model.md:
 /// a₂ = d + h, a₁ = dh − g(e − a) + k, a₀ = kh − gV with d = (c + κa²c_FαF_z/V)/I_z,
 /// h = V/σ, k = b₁/I_z, g = (c_Mα − e c_Fα)F_z/(σ I_z). Hopf where a₂a₁ = a₀, ω² = a₁.
 pub fn routh_hurwitz_hopf(p: &Parameters, load: f64) -> (f64, f64) {

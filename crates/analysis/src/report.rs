@@ -372,9 +372,9 @@ pub fn write_report(dir: &Path, stage: &(dyn Fn(&str) + Sync)) -> Result<Report,
             grown.join(", "),
             grown_predicted.join(", "),
             if i == 0 {
-                "The paper's 17.8 m/s lies 0.84 m/s below the exact value, inside the spread of decay readings (as for T ≈ 1 s). A second mechanism gives the same number (README, tests/paper_difference.rs): a second-order fixed-step integrator with 1 ms steps adds negative damping to the 47 Hz mode and reads 17.71 m/s with the rule 'amplitude at the end of 2 s ≥ at the start'. The paper states neither its integrator nor its reading rule, so which one applies cannot be decided; the exact value depends on neither."
+                "The paper's 17.8 m/s lies 0.84 m/s below the exact value, inside the spread of decay readings (as for T ≈ 1 s). A second mechanism gives the same number (docs/model.md, tests/paper_difference.rs): a second-order fixed-step integrator with 1 ms steps adds negative damping to the 47 Hz mode and reads 17.71 m/s with the rule 'amplitude at the end of 2 s ≥ at the start'. The paper states neither its integrator nor its reading rule, so which one applies cannot be decided; the exact value depends on neither."
             } else {
-                "The paper's 19.6 m/s lies 0.15 m/s above the exact value, inside the spread of growth readings (and the README's reading of a 1 s record from 1° gives 19.59 m/s). The paper does not state its reading criterion, so the residual differences cannot be attributed more precisely; the exact values here do not depend on one."
+                "The paper's 19.6 m/s lies 0.15 m/s above the exact value, inside the spread of growth readings (and docs/model.md's reading of a 1 s record from 1° gives 19.59 m/s). The paper does not state its reading criterion, so the residual differences cannot be attributed more precisely; the exact values here do not depend on one."
             }
         );
     }
@@ -384,7 +384,7 @@ pub fn write_report(dir: &Path, stage: &(dyn Fn(&str) + Sync)) -> Result<Report,
     };
     let h_consistent = onset(&consistent, DEFAULT_LOAD, DEFAULT_SCAN)?;
     claims.push(Claim {
-        claim: "von Schlippe kinematic sign convention (MODEL.md)".into(),
+        claim: "von Schlippe kinematic sign convention (docs/model.md)".into(),
         paper: "signs as published".into(),
         ours: match h_consistent {
             Some(h) => format!(
@@ -398,7 +398,7 @@ pub fn write_report(dir: &Path, stage: &(dyn Fn(&str) + Sync)) -> Result<Report,
                 h_vs.speed
             ),
         },
-        explanation: "The published signs reproduce the paper's numbers; the consistent ones move the onset a lot (see MODEL.md). Every von Schlippe result here uses the published signs.".into(),
+        explanation: "The published signs reproduce the paper's numbers; the consistent ones move the onset a lot (see docs/model.md in the repository). Every von Schlippe result here uses the published signs.".into(),
     });
 
     // Linear structure.

@@ -9,7 +9,7 @@ use std::fmt;
 pub use crate::tyre::TyreKind;
 use crate::tyre::{TYRE_MODELS, TYRE_MODEL_COUNT};
 
-/// The two sign conventions for the von Schlippe contact-point kinematics (see the README).
+/// The two sign conventions for the von Schlippe contact-point kinematics (see docs/model.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kinematics {
     /// Y₁ = y₁ + ψ(e − a), y₂ = Y₂ − ψ(e + a): the signs that reproduce the paper.

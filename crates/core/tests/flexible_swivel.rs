@@ -91,7 +91,7 @@ impl System for FlexibleSwivel {
     }
 }
 
-/// The linear-region Jacobian, entry by entry from the equations above and MODEL.md.
+/// The linear-region Jacobian, entry by entry from the equations above and docs/model.md.
 fn hand_matrix(m: &FlexibleSwivel, v: f64) -> DMatrix<f64> {
     let p = &m.p;
     let cd = p.kappa * p.a * p.a * p.c_f_alpha * LOAD / v.max(p.v_min);

@@ -113,7 +113,7 @@ const ANY_BUT_FATAL: u16 = mask(&[
     Error,
 ]);
 
-/// The table (FMI 2.0, section 4.2.4, as summarised in `shared/FMI2-CS.md`).
+/// The table (the FMI 2.0 standard, section 4.2.4, its state machine of Co-Simulation).
 const TABLE: &[(Call, u16)] = &[
     (Call::SetDebugLogging, ANY_BUT_FATAL),
     (Call::SetupExperiment, mask(&[Instantiated])),

@@ -569,7 +569,7 @@ mod tests {
 
     #[test]
     fn steady_yaw_gives_the_rear_deflections_and_moment_signs_of_each_convention() {
-        // MODEL.md: settled at constant ψ, y₁ = σψ and y₂ = (σ − 2a)ψ as published,
+        // docs/model.md: settled at constant ψ, y₁ = σψ and y₂ = (σ − 2a)ψ as published,
         // y₂ = (σ + 2a)ψ with the consistent signs; the moment about the swivel then
         // pushes the wheel away (published) or centres it (consistent).
         use crate::params::Kinematics;
