@@ -1,15 +1,48 @@
 #!/usr/bin/env bash
-# Runs every check of the project from a clean clone: formatting, lints, the Rust
-# tests (fuzzing, soak, threads and determinism in bounded form), the documentation
-# build, the FMU build for linux64 and win64 (fmu/build.sh), the FMPy / C-master test
-# suite, the win64 binary under Wine, and valgrind memcheck.
+# Runs every check of the project from a clean clone, in two stages so that a broken
+# test fails in minutes:
+#   1. formatting, lints, the documentation build and the Rust tests (fuzzing, soak,
+#      threads and determinism in bounded form) against the native build;
+#   2. the FMU for linux64 and win64 (fmu/build.sh), the packaging tests that need the
+#      cross toolchains, the win64 binary under Wine, valgrind memcheck, and the Python
+#      package with the FMPy / C-master / co-simulation suite.
 # Creates its own Python environment in .venv (pinned versions); needs the Rust
-# toolchain, a C compiler, python3 and valgrind, and installs the cross toolchains and
-# Wine from Debian's packages when run as root (fmu/build.sh and below say what).
+# toolchain, a C compiler, python3 and valgrind, and installs the cross toolchains,
+# Wine and libtbb12 from Debian's packages when run as root (fmu/build.sh and below say
+# what).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
+started=$SECONDS
+stage() { printf '\n==== stage %s (%d s so far)\n' "$*" $((SECONDS - started)); }
+
+# The tests of tests/fmu_packaging.rs that package a win64 DLL built by mingw-w64: in
+# stage 2, after fmu/build.sh has installed it.
+CROSS_TESTS=(multi_platform_fmu_has_the_standard_layout files_that_are_not_the_platforms_shared_library_are_refused)
+skip_cross=()
+for t in "${CROSS_TESTS[@]}"; do skip_cross+=(--skip "$t"); done
+
+stage "1: formatting, lints, documentation, Rust tests"
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy --all-targets -- -D warnings"
+cargo clippy --release --workspace --all-targets -- -D warnings
+
+step "cargo doc"
+RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
+
+step "cargo test --release (all but the cross-toolchain packaging tests)"
+# The native library first (target/release/libshimmy_fmu.so): the C-API tests load it.
+cargo build --release --quiet --workspace
+cargo test --release --workspace -- "${skip_cross[@]}"
+
+step "benchmarks compile"
+cargo bench --workspace --no-run --quiet
+
+stage "2: the FMU's platforms, Wine, memcheck, Python"
 
 step "Python environment (.venv)"
 if [ ! -x .venv/bin/python ]; then
@@ -27,15 +60,6 @@ if ! .venv/bin/python -c 'import ctypes; ctypes.CDLL("libtbb.so.12")' 2>/dev/nul
         exit 1
     fi
 fi
-
-step "cargo fmt --check"
-cargo fmt --all -- --check
-
-step "cargo clippy --all-targets -- -D warnings"
-cargo clippy --release --workspace --all-targets -- -D warnings
-
-step "cargo doc"
-RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 
 step "build the FMU for linux64 (glibc 2.17) and win64: bash fmu/build.sh"
 # The cross builds' target directory lives outside the clone, so that a warm machine
@@ -59,11 +83,8 @@ if [ ! -x /usr/lib/wine/wine64 ]; then
 fi
 /usr/lib/wine/wine64 --version
 
-step "cargo test --release"
-cargo test --release --workspace
-
-step "benchmarks compile"
-cargo bench --workspace --no-run --quiet
+step "the cross-toolchain packaging tests"
+cargo test --release --test fmu_packaging -- "${CROSS_TESTS[@]}"
 
 step "memory checking (valgrind memcheck)"
 bash tests/memcheck.sh
@@ -80,5 +101,6 @@ PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin build --release --quiet --zig --co
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
     target/python-wheel/nose_gear_shimmy-*.whl
 
+stage "2, last: FMPy, C-master and co-simulation tests"
 step "FMPy and C-master tests"
 SHIMMY_BIN="$PWD/target/release/shimmy" .venv/bin/python -m pytest -q tests/python
