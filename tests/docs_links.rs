@@ -81,7 +81,13 @@ fn links(text: &str) -> Vec<String> {
         while let Some(i) = rest.find("](") {
             let after = &rest[i + 2..];
             let Some(end) = after.find(')') else { break };
-            out.push(after[..end].split_whitespace().next().unwrap_or("").to_string());
+            out.push(
+                after[..end]
+                    .split_whitespace()
+                    .next()
+                    .unwrap_or("")
+                    .to_string(),
+            );
             rest = &after[end..];
         }
     }
@@ -109,7 +115,11 @@ fn every_relative_link_in_readme_and_docs_resolves() {
             } else {
                 dir.join(file)
             };
-            let name = page.strip_prefix(root()).unwrap_or(&page).display().to_string();
+            let name = page
+                .strip_prefix(root())
+                .unwrap_or(&page)
+                .display()
+                .to_string();
             if !path.exists() {
                 broken.push(format!("{name}: {target} (no such file)"));
                 continue;
@@ -125,14 +135,20 @@ fn every_relative_link_in_readme_and_docs_resolves() {
         }
     }
     assert!(broken.is_empty(), "broken links:\n{}", broken.join("\n"));
-    assert!(checked > 20, "only {checked} links found: is the parser blind?");
+    assert!(
+        checked > 20,
+        "only {checked} links found: is the parser blind?"
+    );
 }
 
 /// The checker itself: a heading's anchor, a missing file and a missing heading.
 #[test]
 fn the_link_checker_sees_what_github_sees() {
     assert_eq!(slug(" The FMU's platforms"), "the-fmus-platforms");
-    assert_eq!(slug(" FMI 3.0: `fmu/NoseGearShimmy-fmi3.fmu`"), "fmi-30-fmunosegearshimmy-fmi3fmu");
+    assert_eq!(
+        slug(" FMI 3.0: `fmu/NoseGearShimmy-fmi3.fmu`"),
+        "fmi-30-fmunosegearshimmy-fmi3fmu"
+    );
     let a = anchors("# A\n## B b\n```\n# not\n```\n## B b\n");
     assert!(a.contains("a") && a.contains("b-b") && a.contains("b-b-1") && !a.contains("not"));
     assert_eq!(
