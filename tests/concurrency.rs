@@ -31,7 +31,7 @@ fn eight_threads_give_bit_identical_results_to_serial_runs() {
                     // Churn: instances created, initialised, stepped and freed while
                     // the other threads run their cases.
                     for j in 0..3 {
-                        let u = Unit::initialised("churn", 1 + (j % 2), 30.0, 9000.0);
+                        let u = Unit::initialised("churn", tyre_code(j), 30.0, 9000.0);
                         assert_eq!(u.step(0.0, 0.01), fmi2OK);
                         drop(u);
                     }

@@ -118,12 +118,15 @@ fn seconds() -> f64 {
     }
 }
 
+/// Every tyre model of the registry, each with its own seed (a new tyre soaks with its row).
 #[test]
-fn soak_somieski() {
-    soak(1, seconds(), env_or("SOAK_SEED", 11));
-}
-
-#[test]
-fn soak_von_schlippe() {
-    soak(2, seconds(), env_or("SOAK_SEED", 11) + 1);
+fn soak_every_tyre_model() {
+    for kind in nose_gear_shimmy::TyreKind::all() {
+        let code = kind.code();
+        soak(
+            code as i32,
+            seconds(),
+            env_or("SOAK_SEED", 11) + code as u64 - 1,
+        );
+    }
 }

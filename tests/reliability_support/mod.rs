@@ -189,7 +189,7 @@ impl Unit {
         Unit { c, sink, _cb: cb }
     }
 
-    /// Instantiated and initialised at t = 0 with the given tyre model (1 or 2).
+    /// Instantiated and initialised at t = 0 with the given `tyreModel` code.
     pub fn initialised(name: &str, tyre: i32, speed: f64, load: f64) -> Unit {
         let u = Unit::new(name);
         unsafe {
@@ -357,13 +357,20 @@ pub fn random_segment(rng: &mut Rng, t: f64, horizon: f64) -> Segment {
     }
 }
 
+/// A tyre model of the registry, chosen by `k` in turn: the suites that loop over cases
+/// reach every row, and a new tyre model with them.
+pub fn tyre_code(k: u64) -> i32 {
+    let count = nose_gear_shimmy::tyre::TYRE_MODEL_COUNT as u64;
+    1 + (k % count) as i32
+}
+
 /// A reproducible co-simulation through the C API: tyre model from the seed, random
 /// segments (speed through 0 to 100 m/s, load >= 0, steps 1e-4..0.1 s, ramps), one
 /// mid-run serialize/restore. Returns the hash of every output after every step and
 /// the number of steps.
 pub fn workload(seed: u64, sim_seconds: f64) -> (u64, usize) {
     let mut rng = Rng::new(seed);
-    let tyre = 1 + (seed % 2) as i32;
+    let tyre = tyre_code(seed);
     let u = Unit::initialised(&format!("w{seed}"), tyre, rng.uniform(0.0, 100.0), 9000.0);
     let mut h = HASH_SEED;
     let mut t = 0.0;
