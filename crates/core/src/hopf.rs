@@ -493,6 +493,9 @@ pub struct Crossing {
     /// Unstable roots just below and just above the crossing.
     pub unstable_below: usize,
     pub unstable_above: usize,
+    /// The critical eigenvector q (Δ(iω)q = 0, normalised as [`null_vector`] says): the
+    /// small cycle is x ≈ x_eq + 2 Re(z q e^{iωt}).
+    pub mode: Vec<C64>,
 }
 
 /// Newton's method on det Δ(iω; V) = 0 for (V, ω).
@@ -728,6 +731,7 @@ pub fn analyse_crossing<Y: System>(
         branch_side,
         unstable_below: below,
         unstable_above: above,
+        mode: q.iter().copied().collect(),
     })
 }
 

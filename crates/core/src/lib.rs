@@ -5,6 +5,7 @@
 //! - [`integrator`], [`simulation`]: adaptive time integration with the tyre memory.
 //! - [`outputs`]: what the gear reports, declared once (names, units, value references).
 //! - [`hopf`]: Hopf points of any system written over the scalars, any number of states.
+//! - [`periodic`]: periodic orbits of any system without delay: shooting, Floquet multipliers.
 //! - [`onset`]: the exact shimmy-onset (Hopf) speed from the linearised equations.
 //! - [`time_history`]: sampled runs, as `shimmy simulate` writes them.
 //! - [`scalar`]: the number types the equations are written over (f64, dual numbers).
@@ -20,6 +21,7 @@ pub mod model;
 pub mod onset;
 pub mod outputs;
 pub mod params;
+pub mod periodic;
 pub mod scalar;
 pub mod simulation;
 pub mod time_history;

@@ -16,12 +16,14 @@
 //! Its Hopf point from the generic path is checked against the roots of a
 //! characteristic polynomial assembled here by hand from the equations (linear-region
 //! Somieski slopes), with the coefficients by the Faddeev–LeVerrier recursion and the
-//! roots as companion-matrix eigenvalues: no code shared with the analysis.
+//! roots as companion-matrix eigenvalues: no code shared with the analysis. Its limit
+//! cycle from shooting is the one a long simulation settles onto.
 
 use nalgebra::{Complex, DMatrix};
 use shimmy_core::hopf::{self, System};
 use shimmy_core::model::{gear_rates, Drive};
 use shimmy_core::params::Parameters;
+use shimmy_core::periodic::{self, Shooting};
 use shimmy_core::tyre::{new_tyre, ContactState, LawInputs, LawScalar, TyreModel};
 
 const LOAD: f64 = 9000.0;
@@ -215,4 +217,82 @@ fn the_five_state_onset_is_the_characteristic_polynomials() {
         );
         assert_eq!(first.amplitude_coefficients.len(), 5);
     }
+}
+
+/// Above the (supercritical) onset the shooting method's cycle, started from the normal
+/// form's prediction, is where a long simulation from a different start settles: the
+/// same period and amplitudes, a trivial Floquet multiplier 1 and the others inside the
+/// unit circle.
+#[test]
+fn the_five_state_limit_cycle_from_shooting_is_where_a_long_simulation_settles() {
+    let m = FlexibleSwivel::new(40.0, 4e5, 400.0);
+    let crossing = hopf::hopf_points(&m, (1.0, 150.0))
+        .unwrap()
+        .into_iter()
+        .find(|c| c.unstable_above > c.unstable_below)
+        .unwrap();
+    let equilibrium = [0.0; 5];
+    let speed = crossing.speed + 0.3;
+    let (guess, period) = periodic::normal_form_guess(&crossing, &equilibrium, speed, PSI);
+    let orbit = periodic::shoot(&m, speed, &guess, period, &Shooting::default()).unwrap();
+
+    // A long run from a tenth of the cycle's size, sampled finely over its last periods.
+    let mut x = vec![0.0; 5];
+    x[PSI] = 0.1 * orbit.half_amplitudes[PSI];
+    let per_period = 2000;
+    let h = orbit.period / per_period as f64;
+    let settle = (40.0 / orbit.period).ceil() as usize;
+    x = periodic::simulate(&m, speed, &x, settle as f64 * orbit.period, settle * 400);
+    let mut range = [(f64::INFINITY, f64::NEG_INFINITY); 5];
+    for _ in 0..3 * per_period {
+        x = periodic::simulate(&m, speed, &x, h, 1);
+        for (r, v) in range.iter_mut().zip(&x) {
+            *r = (r.0.min(*v), r.1.max(*v));
+        }
+    }
+    let settled: Vec<f64> = range.iter().map(|(lo, hi)| 0.5 * (hi - lo)).collect();
+    let predicted = crossing.amplitude_coefficients[PSI] * 0.3f64.sqrt();
+    eprintln!(
+        "V = {speed:.4} m/s: shooting {} iterations, period {:.9} s, psi amplitude {:.6e} rad \
+         (normal form {predicted:.6e}, settled simulation {:.6e}); multipliers {:?}",
+        orbit.iterations,
+        orbit.period,
+        orbit.half_amplitudes[PSI],
+        settled[PSI],
+        orbit
+            .multipliers
+            .iter()
+            .map(|c| c.norm())
+            .collect::<Vec<_>>()
+    );
+    for i in [PSI, PSI_DOT, Y1, SWIVEL, SWIVEL_RATE] {
+        let (a, b) = (orbit.half_amplitudes[i], settled[i]);
+        assert!(
+            (a - b).abs() <= 2e-5 * b,
+            "state {i}: shooting {a} vs settled {b}"
+        );
+    }
+    // The orbit is not the normal form's guess: shooting moved it.
+    assert!((orbit.half_amplitudes[PSI] - predicted).abs() > 1e-3 * predicted);
+    let trivial = orbit
+        .multipliers
+        .iter()
+        .map(|c| (c - 1.0).norm())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        trivial < 1e-6,
+        "no trivial multiplier: {:?}",
+        orbit.multipliers
+    );
+    let others = orbit
+        .multipliers
+        .iter()
+        .filter(|c| (*c - 1.0).norm() > 1e-6)
+        .count();
+    assert_eq!(others, 4);
+    assert!(orbit
+        .multipliers
+        .iter()
+        .filter(|c| (*c - 1.0).norm() > 1e-6)
+        .all(|c| c.norm() < 1.0));
 }
