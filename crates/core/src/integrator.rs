@@ -181,6 +181,17 @@ pub struct StepResult {
     k: [State; 12],
 }
 
+/// One dense-output coefficient of component i: h Σ dⱼ kⱼ[i]. Always inlined: as a call
+/// per coefficient it was a fifth of a von Schlippe step (callgrind).
+#[inline(always)]
+fn dense_row(h: f64, d: &[f64; 12], stages: &[&State; 12], i: usize) -> f64 {
+    h * d
+        .iter()
+        .zip(stages.iter())
+        .map(|(di, s)| di * s[i])
+        .sum::<f64>()
+}
+
 impl StepResult {
     /// Scaled error norm of the step: accept when ≤ 1. `weights[i]` is the reciprocal of
     /// the absolute error allowed in component i (the distance s is not controlled).
@@ -318,13 +329,7 @@ impl StepResult {
         let mut coeff = [[0.0; DENSE_TERMS]; N];
         for (i, c) in coeff.iter_mut().enumerate() {
             let [x0, diff, r2, r3] = self.hermite(i);
-            let row = |d: &[f64; 12]| -> f64 {
-                h * d
-                    .iter()
-                    .zip(stages.iter())
-                    .map(|(di, s)| di * s[i])
-                    .sum::<f64>()
-            };
+            let row = |d: &[f64; 12]| dense_row(h, d, &stages, i);
             *c = [x0, diff, r2, r3, row(&D4), row(&D5), row(&D6), row(&D7)];
         }
         DenseOutput { t0: t, h, coeff }

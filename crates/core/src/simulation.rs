@@ -134,6 +134,43 @@ impl Default for SolverOptions {
     }
 }
 
+/// What one call of [`Simulation::advance_to_within`] carries from step to step.
+#[derive(Default)]
+struct Advance {
+    t_end: f64,
+    evaluations_at_start: u64,
+    records_steps: bool,
+    attempts: u64,
+    /// A step length imposed on the next attempt (to end on a located kink).
+    forced: Option<f64>,
+    /// The kink that attempt lands on, whose branch changes when it is accepted.
+    landing_on_kink: Option<usize>,
+    /// Branch changes in a row without a step (a state on a kink).
+    stalled_switches: u32,
+    /// The last step ended on a kink (a switch there is not a new one).
+    starts_on_kink: bool,
+}
+
+/// A step to attempt.
+struct StepChoice {
+    h: f64,
+    /// Shorter than this, a step would not move the time.
+    h_min: f64,
+    /// It ends exactly on the advance's end.
+    lands_on_end: bool,
+    /// It is shorter than the controller asked for (the controller's proposal then
+    /// only grows the next step).
+    clipped: bool,
+}
+
+/// What the kink search made of an accurate step.
+enum KinkLanding {
+    /// A kink was landed on, or the step is to be redone onto one: nothing to accept.
+    Handled,
+    /// Accept the step; change to the other branch of `flip` at its end.
+    Accept { flip: Option<usize> },
+}
+
 #[derive(Debug, Clone)]
 pub struct Simulation {
     params: Parameters,
@@ -567,16 +604,15 @@ impl Simulation {
                 requested: t_end,
             });
         }
-        let mut forced: Option<f64> = None;
-        let mut landing_on_kink: Option<usize> = None;
-        let mut attempts = 0u64;
-        let mut stalled_switches = 0u32;
-        let mut starts_on_kink = false;
-        let records_steps = self.tyre.records_steps();
-        let evaluations_at_start = self.stats.rhs_evaluations;
+        let mut advance = Advance {
+            t_end,
+            evaluations_at_start: self.stats.rhs_evaluations,
+            records_steps: self.tyre.records_steps(),
+            ..Advance::default()
+        };
         while self.t < t_end {
-            attempts += 1;
-            if attempts > MAX_ATTEMPTS_PER_ADVANCE {
+            advance.attempts += 1;
+            if advance.attempts > MAX_ATTEMPTS_PER_ADVANCE {
                 return Err(StepFailure::TooManySteps { t: self.t });
             }
             let remaining = t_end - self.t;
@@ -591,7 +627,7 @@ impl Simulation {
             let used = self
                 .stats
                 .rhs_evaluations
-                .wrapping_sub(evaluations_at_start);
+                .wrapping_sub(advance.evaluations_at_start);
             if used >= max_evaluations {
                 return Err(StepFailure::EvaluationBudget {
                     t: self.t,
@@ -600,52 +636,7 @@ impl Simulation {
                     budget: max_evaluations,
                 });
             }
-            let preferred = self.options.fixed_step.unwrap_or(self.h_next.min(MAX_STEP));
-            let was_forced = forced.is_some();
-            let mut h = forced.take().unwrap_or(preferred);
-            let mut clipped = was_forced;
-            let mut lands_on_end = false;
-            if h >= remaining || remaining - h <= 1e-10 * h {
-                h = remaining;
-                lands_on_end = true;
-                clipped = true;
-            }
-            let v_max = self
-                .inputs
-                .speed_at(self.t)
-                .max(self.inputs.speed_at(self.t + h));
-            let h_memory = self.tyre.max_step(&self.params, v_max);
-            if h > h_memory {
-                h = h_memory;
-                lands_on_end = false;
-                clipped = true;
-            }
-            let s = self.x[DISTANCE];
-            let breakpoint = if self.options.step_on_breakpoints {
-                self.tyre.next_breakpoint(s)
-            } else {
-                None
-            };
-            if let Some(b) = breakpoint {
-                if self.inputs.distance(self.t, h) > b - s {
-                    if let Some(tau) = self.inputs.time_to_travel(self.t, b - s) {
-                        if tau < h {
-                            h = tau;
-                            lands_on_end = false;
-                            clipped = true;
-                        }
-                    }
-                }
-            }
-            if !lands_on_end && (remaining - h) <= 1e-10 * h {
-                h = remaining;
-                lands_on_end = true;
-            }
-            let h_min = 1e-14 * self.t.abs().max(1.0);
-            if h < h_min {
-                return Err(StepFailure::StepTooSmall { t: self.t, h });
-            }
-
+            let choice = self.choose_step(remaining, advance.forced.take())?;
             let (t0, x0) = (self.t, self.x);
             let k1 = match self.k1 {
                 Some(k) => k,
@@ -658,7 +649,7 @@ impl Simulation {
             let method = self.options.method;
             let result = {
                 let mut f = self.rhs();
-                integrator::step(method, &mut f, t0, &x0, &k1, h)
+                integrator::step(method, &mut f, t0, &x0, &k1, choice.h)
             };
             let err = self.error_norm(&result);
             let finite = err.is_finite() && result.x_new.iter().all(|v| v.is_finite());
@@ -668,100 +659,196 @@ impl Simulation {
                 err
             };
             if !finite || err > 1.0 {
-                landing_on_kink = None;
-                self.stats.rejected_steps = self.stats.rejected_steps.wrapping_add(1);
-                let (smallest, _) = method.step_factor_limits();
-                let factor = if finite {
-                    (0.9 * method.step_factor(err)).max(smallest)
-                } else {
-                    smallest
-                };
-                self.h_next = h * factor;
-                if !finite && self.h_next < h_min {
-                    return Err(StepFailure::NonFinite { t: self.t });
-                }
+                advance.landing_on_kink = None;
+                self.reject(&choice, err, finite)?;
                 continue;
             }
-
-            // A step redone to end on a located kink needs no new search: the search
-            // on the longer step found the earliest switch of all functions.
-            let mut flip = landing_on_kink.take();
-            let search = flip.is_none() && self.kink_possible(&result, starts_on_kink);
-            let dense = if search || records_steps {
+            // A step redone to end on a located kink needs no new search: the search on
+            // the longer step found the earliest switch of all functions.
+            let mut flip = advance.landing_on_kink.take();
+            let search = flip.is_none() && self.kink_possible(&result, advance.starts_on_kink);
+            let dense = if search || advance.records_steps {
                 let mut f = self.rhs();
                 Some(result.dense_output(&mut f))
             } else {
                 None
             };
-            let switch = match (&dense, search) {
-                (Some(d), true) => self.first_switch(d).map(|found| (found, d)),
-                _ => None,
-            };
-            if let Some(((theta, index), d)) = switch {
-                if theta < 1.0 - 1e-9 {
-                    let h_cross = theta * h;
-                    if h_cross <= 1e-12 * self.t.abs().max(1.0) || stalled_switches > 8 {
-                        // The state sits on the kink: change branch without stepping.
-                        starts_on_kink = false;
-                        self.regime ^= 1 << index;
-                        self.k1 = None;
-                        stalled_switches += 1;
-                        if stalled_switches > 16 {
-                            self.regime = self.regime_here();
-                        }
-                        continue;
-                    }
-                    if !records_steps {
-                        // End the step on the kink with the state of the continuous
-                        // extension there. Its error, one order below the step's, is made
-                        // once per kink, not once per step, so the global order stands;
-                        // redoing the step would cost a whole step per kink.
-                        self.stats.accepted_steps = self.stats.accepted_steps.wrapping_add(1);
-                        self.stats.kinks_located = self.stats.kinks_located.wrapping_add(1);
-                        self.t = t0 + h_cross;
-                        self.x = d.state(theta);
-                        self.cross_kink(index);
-                        self.k1 = None;
-                        stalled_switches = 0;
-                        starts_on_kink = true;
-                        self.h_next = self.h_next.max(h_cross);
-                        continue;
-                    }
-                    // A memory holds whole steps: redo the step so that it ends on the
-                    // kink, then change branch.
-                    self.stats.rejected_steps = self.stats.rejected_steps.wrapping_add(1);
-                    forced = Some(h_cross);
-                    landing_on_kink = Some(index);
-                    continue;
+            if let (true, Some(d)) = (search, &dense) {
+                match self.locate_kink(&mut advance, choice.h, d) {
+                    KinkLanding::Handled => continue,
+                    KinkLanding::Accept { flip: at_end } => flip = at_end,
                 }
-                flip = Some(index);
             }
-
-            // Accept.
-            self.stats.accepted_steps = self.stats.accepted_steps.wrapping_add(1);
-            self.t = if lands_on_end { t_end } else { t0 + h };
-            self.x = result.x_new;
-            if let Some(d) = &dense {
-                self.tyre.accept_step(&self.params, d);
-            }
-            self.k1 = Some(result.k_new);
-            stalled_switches = 0;
-            starts_on_kink = flip.is_some();
-            if let Some(index) = flip {
-                self.cross_kink(index);
-                self.k1 = None;
-                self.stats.kinks_located = self.stats.kinks_located.wrapping_add(1);
-            }
-            let (smallest, largest) = method.step_factor_limits();
-            let factor = (0.9 * method.step_factor(err.max(1e-10))).clamp(smallest, largest);
-            let proposal = h * factor;
-            self.h_next = if clipped && factor >= 1.0 {
-                self.h_next.max(proposal)
-            } else {
-                proposal
-            };
+            self.accept(&advance, &choice, &result, err, flip, dense.as_ref());
+            advance.stalled_switches = 0;
+            advance.starts_on_kink = flip.is_some();
         }
         Ok(())
+    }
+
+    /// The step to attempt from here: the controller's (or a forced one), clipped to the
+    /// end of the advance, to what the tyre's memory can serve and to the next breakpoint
+    /// of the delay; a step a rounding error short of the end is stretched onto it.
+    #[inline]
+    fn choose_step(&self, remaining: f64, forced: Option<f64>) -> Result<StepChoice, StepFailure> {
+        let preferred = self.options.fixed_step.unwrap_or(self.h_next.min(MAX_STEP));
+        let was_forced = forced.is_some();
+        let mut h = forced.unwrap_or(preferred);
+        let mut clipped = was_forced;
+        let mut lands_on_end = false;
+        if h >= remaining || remaining - h <= 1e-10 * h {
+            h = remaining;
+            lands_on_end = true;
+            clipped = true;
+        }
+        let v_max = self
+            .inputs
+            .speed_at(self.t)
+            .max(self.inputs.speed_at(self.t + h));
+        let h_memory = self.tyre.max_step(&self.params, v_max);
+        if h > h_memory {
+            h = h_memory;
+            lands_on_end = false;
+            clipped = true;
+        }
+        let s = self.x[DISTANCE];
+        let breakpoint = if self.options.step_on_breakpoints {
+            self.tyre.next_breakpoint(s)
+        } else {
+            None
+        };
+        if let Some(b) = breakpoint {
+            if self.inputs.distance(self.t, h) > b - s {
+                if let Some(tau) = self.inputs.time_to_travel(self.t, b - s) {
+                    if tau < h {
+                        h = tau;
+                        lands_on_end = false;
+                        clipped = true;
+                    }
+                }
+            }
+        }
+        if !lands_on_end && (remaining - h) <= 1e-10 * h {
+            h = remaining;
+            lands_on_end = true;
+        }
+        let h_min = 1e-14 * self.t.abs().max(1.0);
+        if h < h_min {
+            return Err(StepFailure::StepTooSmall { t: self.t, h });
+        }
+        Ok(StepChoice {
+            h,
+            h_min,
+            lands_on_end,
+            clipped,
+        })
+    }
+
+    /// A step whose error is too large (or not finite): the next one shorter.
+    #[cold]
+    fn reject(&mut self, choice: &StepChoice, err: f64, finite: bool) -> Result<(), StepFailure> {
+        self.stats.rejected_steps = self.stats.rejected_steps.wrapping_add(1);
+        let (smallest, _) = self.options.method.step_factor_limits();
+        let factor = if finite {
+            (0.9 * self.options.method.step_factor(err)).max(smallest)
+        } else {
+            smallest
+        };
+        self.h_next = choice.h * factor;
+        if !finite && self.h_next < choice.h_min {
+            return Err(StepFailure::NonFinite { t: self.t });
+        }
+        Ok(())
+    }
+
+    /// Looks for a kink of the loads within an accurate step of length `h` (its dense
+    /// output `dense`). A kink inside it is landed on: by a change of branch where the
+    /// state already sits on it, by ending the step there on the continuous extension, or
+    /// (for a tyre that records whole steps) by redoing the step to end there
+    /// ([`KinkLanding::Handled`]: the step is not accepted as it is). Otherwise the step
+    /// is to be accepted, with the branch to change at its end if the kink is there.
+    #[inline]
+    fn locate_kink(&mut self, advance: &mut Advance, h: f64, dense: &DenseOutput) -> KinkLanding {
+        let Some((theta, index)) = self.first_switch(dense) else {
+            return KinkLanding::Accept { flip: None };
+        };
+        if theta >= 1.0 - 1e-9 {
+            return KinkLanding::Accept { flip: Some(index) };
+        }
+        let h_cross = theta * h;
+        if h_cross <= 1e-12 * self.t.abs().max(1.0) || advance.stalled_switches > 8 {
+            // The state sits on the kink: change branch without stepping.
+            advance.starts_on_kink = false;
+            self.regime ^= 1 << index;
+            self.k1 = None;
+            advance.stalled_switches += 1;
+            if advance.stalled_switches > 16 {
+                self.regime = self.regime_here();
+            }
+            return KinkLanding::Handled;
+        }
+        if !advance.records_steps {
+            // End the step on the kink with the state of the continuous extension there.
+            // Its error, one order below the step's, is made once per kink, not once per
+            // step, so the global order stands; redoing the step would cost a whole step
+            // per kink.
+            self.stats.accepted_steps = self.stats.accepted_steps.wrapping_add(1);
+            self.stats.kinks_located = self.stats.kinks_located.wrapping_add(1);
+            self.t += h_cross;
+            self.x = dense.state(theta);
+            self.cross_kink(index);
+            self.k1 = None;
+            advance.stalled_switches = 0;
+            advance.starts_on_kink = true;
+            self.h_next = self.h_next.max(h_cross);
+            return KinkLanding::Handled;
+        }
+        // A memory holds whole steps: redo the step so that it ends on the kink, then
+        // change branch.
+        self.stats.rejected_steps = self.stats.rejected_steps.wrapping_add(1);
+        advance.forced = Some(h_cross);
+        advance.landing_on_kink = Some(index);
+        KinkLanding::Handled
+    }
+
+    /// Takes an accurate step: the state, the memory, the branch change at its end, and
+    /// the next step's length.
+    #[inline]
+    fn accept(
+        &mut self,
+        advance: &Advance,
+        choice: &StepChoice,
+        result: &StepResult,
+        err: f64,
+        flip: Option<usize>,
+        dense: Option<&DenseOutput>,
+    ) {
+        let t0 = self.t;
+        self.stats.accepted_steps = self.stats.accepted_steps.wrapping_add(1);
+        self.t = if choice.lands_on_end {
+            advance.t_end
+        } else {
+            t0 + choice.h
+        };
+        self.x = result.x_new;
+        if let Some(d) = dense {
+            self.tyre.accept_step(&self.params, d);
+        }
+        self.k1 = Some(result.k_new);
+        if let Some(index) = flip {
+            self.cross_kink(index);
+            self.k1 = None;
+            self.stats.kinks_located = self.stats.kinks_located.wrapping_add(1);
+        }
+        let method = self.options.method;
+        let (smallest, largest) = method.step_factor_limits();
+        let factor = (0.9 * method.step_factor(err.max(1e-10))).clamp(smallest, largest);
+        let proposal = choice.h * factor;
+        self.h_next = if choice.clipped && factor >= 1.0 {
+            self.h_next.max(proposal)
+        } else {
+            proposal
+        };
     }
 
     /// Serializes everything the continuation depends on.
@@ -984,5 +1071,49 @@ mod tests {
         assert_eq!(b.rejected_steps, 0, "{b:?}");
         assert_eq!(gaps.load(Ordering::Relaxed), 0);
         assert_eq!(steps.load(Ordering::Relaxed) as u64, a.accepted_steps);
+    }
+
+    /// The step choice, on its own: the end of the advance, a forced step, the tyre
+    /// memory's bound 2a/V and the next breakpoint of the delay, each with the length
+    /// worked out by hand.
+    #[test]
+    fn the_step_choice_clips_to_the_end_the_memory_and_the_breakpoints() {
+        let p = Parameters::default();
+        let sim = Simulation::new(p.clone(), Inputs::constant(30.0, 9000.0), 0.0).unwrap();
+        // The controller's first step is INITIAL_STEP = 1e-4 s.
+        let c = sim.choose_step(5e-5, None).unwrap();
+        assert!(c.h == 5e-5 && c.lands_on_end && c.clipped);
+        let nearly = 1e-4 * (1.0 + 1e-11);
+        let c = sim.choose_step(nearly, None).unwrap();
+        assert!(c.h == nearly && c.lands_on_end, "stretched onto the end");
+        let c = sim.choose_step(1.0, Some(2e-5)).unwrap();
+        assert!(c.h == 2e-5 && c.clipped && !c.lands_on_end);
+        let c = sim.choose_step(1.0, None).unwrap();
+        assert!(c.h == 1e-4 && !c.clipped && !c.lands_on_end);
+
+        let vs = Parameters {
+            tyre: TyreKind::VON_SCHLIPPE,
+            ..p
+        };
+        let mut sim = Simulation::new(vs.clone(), Inputs::constant(30.0, 9000.0), 0.0).unwrap();
+        sim.h_next = MAX_STEP;
+        // The memory serves steps up to 2a/V = 0.2/30 s.
+        let c = sim.choose_step(1.0, None).unwrap();
+        assert!((c.h - 2.0 * vs.a / 30.0).abs() <= 1e-18 && c.clipped && !c.lands_on_end);
+        // 0.05 m before the breakpoint at s = 2a the step ends on it: 0.05/30 s.
+        sim.x[DISTANCE] = 2.0 * vs.a - 0.05;
+        let c = sim.choose_step(1.0, None).unwrap();
+        assert!(
+            (c.h - 0.05 / 30.0).abs() <= 1e-15 * c.h && c.clipped,
+            "{}",
+            c.h
+        );
+        // A step that would not move the time is refused.
+        let late =
+            Simulation::new(Parameters::default(), Inputs::constant(30.0, 9000.0), 1e3).unwrap();
+        assert!(matches!(
+            late.choose_step(1.0, Some(1e-12)),
+            Err(StepFailure::StepTooSmall { .. })
+        ));
     }
 }
