@@ -14,6 +14,8 @@
 //! - [`plot`], [`report`]: figures (SVG/PNG) and the paper reproduced.
 //! - [`time_plot`]: the figure of one simulated run (`shimmy simulate --plot`).
 
+#![warn(unreachable_pub)]
+
 pub mod branch;
 pub mod continuation;
 pub mod harmonic;

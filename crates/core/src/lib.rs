@@ -12,6 +12,7 @@
 //! - [`codec`]: the little-endian byte format the simulation state serializes to.
 
 // Matrix and tableau code reads best with explicit indices.
+#![warn(unreachable_pub)]
 #![allow(clippy::needless_range_loop)]
 
 pub mod codec;

@@ -29,6 +29,8 @@
 //! This crate holds no physics: it only calls the [`shimmy_core::Simulation`] and
 //! [`shimmy_core::params`] API.
 
+#![warn(unreachable_pub)]
+
 pub mod api;
 pub mod fmi3;
 pub mod fmu_state;
