@@ -199,6 +199,20 @@ impl Linear {
 
     /// det Δ(λ).
     pub fn characteristic(&self, lambda: C64) -> C64 {
+        if self.dimension() == 3 {
+            // On the stack: the same closed form nalgebra's determinant takes for a
+            // dynamic 3×3 matrix, without its allocation.
+            let z = self.delay_factor(lambda);
+            let m = nalgebra::Matrix3::from_fn(|i, j| {
+                let v = -(C64::new(self.a0[(i, j)], 0.0) + z * self.a1[(i, j)]);
+                if i == j {
+                    v + lambda
+                } else {
+                    v
+                }
+            });
+            return m.determinant();
+        }
         self.characteristic_matrix(lambda).determinant()
     }
 
@@ -504,16 +518,16 @@ pub fn refine_crossing<Y: System>(
     speed: f64,
     omega: f64,
 ) -> Result<(f64, f64), OnsetError> {
-    let residual = |v: f64, w: f64| -> Result<C64, OnsetError> {
-        Ok(linearise(sys, v)?.characteristic(C64::new(0.0, w)))
-    };
+    let at = |lin: &Linear, w: f64| lin.characteristic(C64::new(0.0, w));
     let (mut v, mut w) = (speed, omega);
     for _ in 0..60 {
-        let r = residual(v, w)?;
+        // One linearisation per speed, its frequencies evaluated on it.
+        let lin = linearise(sys, v)?;
+        let r = at(&lin, w);
         let dv = 1e-6 * v.max(1.0);
         let dw = 1e-6 * w.abs().max(1.0);
-        let rv = (residual(v + dv, w)? - residual(v - dv, w)?) / (2.0 * dv);
-        let rw = (residual(v, w + dw)? - residual(v, w - dw)?) / (2.0 * dw);
+        let rv = (at(&linearise(sys, v + dv)?, w) - at(&linearise(sys, v - dv)?, w)) / (2.0 * dv);
+        let rw = (at(&lin, w + dw) - at(&lin, w - dw)) / (2.0 * dw);
         // [Re rv, Re rw; Im rv, Im rw] [δv; δw] = −[Re r; Im r]
         let det = rv.re * rw.im - rw.re * rv.im;
         if det == 0.0 || !det.is_finite() {
