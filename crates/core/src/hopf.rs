@@ -199,21 +199,39 @@ impl Linear {
 
     /// det Δ(λ).
     pub fn characteristic(&self, lambda: C64) -> C64 {
-        if self.dimension() == 3 {
-            // On the stack: the same closed form nalgebra's determinant takes for a
-            // dynamic 3×3 matrix, without its allocation.
-            let z = self.delay_factor(lambda);
-            let m = nalgebra::Matrix3::from_fn(|i, j| {
-                let v = -(C64::new(self.a0[(i, j)], 0.0) + z * self.a1[(i, j)]);
+        self.characteristic_fn()(lambda)
+    }
+
+    /// λ ↦ det Δ(λ), with what does not depend on λ worked out once: for the argument
+    /// principle's thousands of evaluations. For three states the matrices live on the
+    /// stack, and the determinant is the closed form nalgebra's takes for a dynamic
+    /// 3×3 matrix (the same bits, without its allocation).
+    pub fn characteristic_fn(&self) -> impl Fn(C64) -> C64 + '_ {
+        let delayed = self.has_delay();
+        let fixed = (self.dimension() == 3).then(|| {
+            let a0 = nalgebra::Matrix3::from_fn(|i, j| self.a0[(i, j)]);
+            let a1 = nalgebra::Matrix3::from_fn(|i, j| self.a1[(i, j)]);
+            (a0, a1)
+        });
+        move |lambda: C64| {
+            let Some((a0, a1)) = &fixed else {
+                return self.characteristic_matrix(lambda).determinant();
+            };
+            let z = if delayed {
+                (-lambda * self.delay).exp()
+            } else {
+                C64::new(0.0, 0.0)
+            };
+            nalgebra::Matrix3::from_fn(|i, j| {
+                let v = -(C64::new(a0[(i, j)], 0.0) + z * a1[(i, j)]);
                 if i == j {
                     v + lambda
                 } else {
                     v
                 }
-            });
-            return m.determinant();
+            })
+            .determinant()
         }
-        self.characteristic_matrix(lambda).determinant()
     }
 
     /// Δ′(λ) = I + τA₁e^{−λτ}.
@@ -429,8 +447,9 @@ pub fn count_unstable(lin: &Linear) -> StabilityCount {
     let big = asymptotic_frequency(lin);
     let d_max = (0.25 / lin.delay).min(big / 400.0);
     let d_min = big * 1e-13;
+    let characteristic = lin.characteristic_fn();
     let mut omega = 0.0;
-    let f0 = lin.characteristic(C64::new(0.0, 0.0));
+    let f0 = characteristic(C64::new(0.0, 0.0));
     let mut phase = f0.arg();
     let start_phase = phase;
     let mut last = f0;
@@ -438,7 +457,7 @@ pub fn count_unstable(lin: &Linear) -> StabilityCount {
     let mut steepest = (0.0, 0.0);
     while omega < big {
         let next = (omega + step).min(big);
-        let f = lin.characteristic(C64::new(0.0, next));
+        let f = characteristic(C64::new(0.0, next));
         // arg(f·conj(last)) is the phase change in (−π, π] with one arctangent.
         let change = (f * last.conj()).arg();
         if change.abs() > std::f64::consts::FRAC_PI_4 && step > d_min {
