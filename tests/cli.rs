@@ -108,7 +108,7 @@ fn hopf_json_gives_the_onset_to_better_than_1e_4_m_s() {
         let w: serde_json::Value = serde_json::from_str(narrow.trim()).unwrap();
         assert!((w["hopf_speed"].as_f64().unwrap() - speed).abs() < 1e-6);
     }
-    // The Somieski value against the Routh–Hurwitz closed form computed in tests/onset.rs.
+    // The Somieski value against the Routh–Hurwitz closed form computed in crates/core/tests/onset.rs.
     let (_, stdout, _) = shimmy(&["hopf", "--json"]);
     let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
     assert!((v["hopf_speed"].as_f64().unwrap() - 18.642980316).abs() < 1e-4);

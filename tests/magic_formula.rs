@@ -23,7 +23,7 @@ use std::process::Command;
 
 const LOAD: f64 = 9000.0;
 
-#[path = "support/routh_hurwitz.rs"]
+#[path = "../crates/core/tests/support/routh_hurwitz.rs"]
 mod routh_hurwitz;
 use routh_hurwitz::routh_hurwitz_hopf;
 

@@ -372,7 +372,7 @@ pub fn write_report(dir: &Path, stage: &(dyn Fn(&str) + Sync)) -> Result<Report,
             grown.join(", "),
             grown_predicted.join(", "),
             if i == 0 {
-                "The paper's 17.8 m/s lies 0.84 m/s below the exact value, inside the spread of decay readings (as for T ≈ 1 s). A second mechanism gives the same number (docs/model.md, tests/paper_difference.rs): a second-order fixed-step integrator with 1 ms steps adds negative damping to the 47 Hz mode and reads 17.71 m/s with the rule 'amplitude at the end of 2 s ≥ at the start'. The paper states neither its integrator nor its reading rule, so which one applies cannot be decided; the exact value depends on neither."
+                "The paper's 17.8 m/s lies 0.84 m/s below the exact value, inside the spread of decay readings (as for T ≈ 1 s). A second mechanism gives the same number (docs/model.md, crates/core/tests/paper_difference.rs): a second-order fixed-step integrator with 1 ms steps adds negative damping to the 47 Hz mode and reads 17.71 m/s with the rule 'amplitude at the end of 2 s ≥ at the start'. The paper states neither its integrator nor its reading rule, so which one applies cannot be decided; the exact value depends on neither."
             } else {
                 "The paper's 19.6 m/s lies 0.15 m/s above the exact value, inside the spread of growth readings (and docs/model.md's reading of a 1 s record from 1° gives 19.59 m/s). The paper does not state its reading criterion, so the residual differences cannot be attributed more precisely; the exact values here do not depend on one."
             }

@@ -2,12 +2,12 @@
 //! under the simulator, Floquet stability against long simulations, and agreement of
 //! the brute-force sweep with continuation.
 
-use nose_gear_shimmy::analysis::branch::{bifurcation_diagram, cycle_at_speed, Options};
-use nose_gear_shimmy::analysis::sweep::{settle_and_measure, Direction, SweepSettings};
-use nose_gear_shimmy::model::Inputs;
-use nose_gear_shimmy::onset::{onset, DEFAULT_SCAN};
-use nose_gear_shimmy::params::{Parameters, TyreKind};
-use nose_gear_shimmy::simulation::Simulation;
+use shimmy_analysis::branch::{bifurcation_diagram, cycle_at_speed, Options};
+use shimmy_analysis::sweep::{settle_and_measure, Direction, SweepSettings};
+use shimmy_core::model::Inputs;
+use shimmy_core::onset::{onset, DEFAULT_SCAN};
+use shimmy_core::params::{Parameters, TyreKind};
+use shimmy_core::simulation::Simulation;
 
 const LOAD: f64 = 9000.0;
 
@@ -328,7 +328,7 @@ fn von_schlippe_floquet_multiplier_matches_simulation_on_both_sides_of_onset() {
 /// state-independent trace −(c + c_d)/I_z − V/σ.
 #[test]
 fn somieski_monodromy_has_the_trivial_multiplier_and_liouvilles_determinant() {
-    use nose_gear_shimmy::analysis::shooting::Shooting;
+    use shimmy_analysis::shooting::Shooting;
     let p = params(TyreKind::SOMIESKI);
     for v in [22.0, 30.0, 60.0] {
         let pt = cycle_at_speed(&p, LOAD, v, &Options::default()).unwrap();

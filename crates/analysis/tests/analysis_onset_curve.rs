@@ -1,9 +1,9 @@
 //! Onset curves by continuation of the Hopf condition, checked against independent
 //! onset solves and against the paper's trends.
 
-use nose_gear_shimmy::analysis::onset_curve::onset_curve;
-use nose_gear_shimmy::onset::{onset, DEFAULT_SCAN};
-use nose_gear_shimmy::params::{Parameters, TyreKind};
+use shimmy_analysis::onset_curve::onset_curve;
+use shimmy_core::onset::{onset, DEFAULT_SCAN};
+use shimmy_core::params::{Parameters, TyreKind};
 
 const LOAD: f64 = 9000.0;
 

@@ -2,11 +2,11 @@
 //! without kink location), the von Schlippe memory against the exact time delay,
 //! the default tolerance against a tight run, and behaviour down to standstill.
 
-use nose_gear_shimmy::integrator::Method;
-use nose_gear_shimmy::model::Inputs;
-use nose_gear_shimmy::params::{Kinematics, Parameters, TyreKind};
-use nose_gear_shimmy::simulation::SolverOptions;
-use nose_gear_shimmy::Simulation;
+use shimmy_core::integrator::Method;
+use shimmy_core::model::Inputs;
+use shimmy_core::params::{Kinematics, Parameters, TyreKind};
+use shimmy_core::simulation::SolverOptions;
+use shimmy_core::Simulation;
 
 const LOAD: f64 = 9000.0;
 

@@ -4,10 +4,10 @@
 //! the von Schlippe delay equation, and the growth and decay of long simulations.
 
 use nalgebra::DMatrix;
-use nose_gear_shimmy::model::Inputs;
-use nose_gear_shimmy::onset::{self, Criticality};
-use nose_gear_shimmy::params::{Kinematics, Parameters, TyreKind};
-use nose_gear_shimmy::Simulation;
+use shimmy_core::model::Inputs;
+use shimmy_core::onset::{self, Criticality};
+use shimmy_core::params::{Kinematics, Parameters, TyreKind};
+use shimmy_core::Simulation;
 
 const LOAD: f64 = 9000.0;
 

@@ -8,10 +8,10 @@
 //! 20 % of a run of length T is at least the largest |ψ| in its first 20 %.
 //! Run with `--nocapture` to see the figures.
 
-use nose_gear_shimmy::model::Inputs;
-use nose_gear_shimmy::onset;
-use nose_gear_shimmy::params::{Parameters, TyreKind};
-use nose_gear_shimmy::Simulation;
+use shimmy_core::model::Inputs;
+use shimmy_core::onset;
+use shimmy_core::params::{Parameters, TyreKind};
+use shimmy_core::Simulation;
 use std::collections::VecDeque;
 use std::f64::consts::PI;
 

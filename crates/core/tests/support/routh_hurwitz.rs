@@ -1,9 +1,9 @@
 //! The onset of the linear-region Somieski gear (and of any tyre with Somieski's slopes at
 //! zero slip) from the Routh–Hurwitz condition of its cubic characteristic polynomial,
 //! written out by hand from docs/model.md: a reference that shares no code with `onset.rs`,
-//! for tests/onset.rs and tests/magic_formula.rs.
+//! for crates/core/tests/onset.rs and tests/magic_formula.rs.
 
-use nose_gear_shimmy::params::Parameters;
+use shimmy_core::params::Parameters;
 
 /// Routh–Hurwitz for λ³ + a₂λ² + a₁λ + a₀ of the linear-region Somieski model,
 /// coefficients written out by hand from the equations of docs/model.md:
