@@ -136,33 +136,27 @@ pub trait LawScalar: Scalar {
     fn front(tyre: &dyn TyreModel, p: &Parameters, psi: Self, y1: Self) -> Self;
 }
 
-impl LawScalar for Dual64 {
-    fn law(
-        tyre: &dyn TyreModel,
-        p: &Parameters,
-        x: &LawInputs<Self>,
-        regime: Regime,
-    ) -> TyreLoads<Self> {
-        tyre.law_dual(p, x, regime)
-    }
-    fn front(tyre: &dyn TyreModel, p: &Parameters, psi: Self, y1: Self) -> Self {
-        tyre.front_dual(p, psi, y1)
-    }
+// Each dual type reaches the trait entries of its own name.
+macro_rules! law_scalar {
+    ($scalar:ty, $law:ident, $front:ident) => {
+        impl LawScalar for $scalar {
+            fn law(
+                tyre: &dyn TyreModel,
+                p: &Parameters,
+                x: &LawInputs<Self>,
+                regime: Regime,
+            ) -> TyreLoads<Self> {
+                tyre.$law(p, x, regime)
+            }
+            fn front(tyre: &dyn TyreModel, p: &Parameters, psi: Self, y1: Self) -> Self {
+                tyre.$front(p, psi, y1)
+            }
+        }
+    };
 }
 
-impl LawScalar for HyperHyperDual64 {
-    fn law(
-        tyre: &dyn TyreModel,
-        p: &Parameters,
-        x: &LawInputs<Self>,
-        regime: Regime,
-    ) -> TyreLoads<Self> {
-        tyre.law_hyper(p, x, regime)
-    }
-    fn front(tyre: &dyn TyreModel, p: &Parameters, psi: Self, y1: Self) -> Self {
-        tyre.front_hyper(p, psi, y1)
-    }
-}
+law_scalar!(Dual64, law_dual, front_dual);
+law_scalar!(HyperHyperDual64, law_hyper, front_hyper);
 
 /// The interface every tyre model implements.
 pub trait TyreModel: Send + Sync + fmt::Debug {
