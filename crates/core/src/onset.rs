@@ -195,6 +195,8 @@ pub struct Linearisation {
     pub speed: f64,
     /// Yaw angle of the straight-running equilibrium (0 unless b₀ ≠ 0).
     pub psi_eq: f64,
+    /// The whole equilibrium state (ψ, ψ̇, y₁).
+    pub equilibrium: [f64; GEAR_STATES],
     pub a0: [[f64; 3]; 3],
     pub a1: [[f64; 3]; 3],
     /// Delay in time, τ = 2a/V (0 when the tyre has no memory).
@@ -296,6 +298,7 @@ impl<'a> Linearising<'a> {
         Ok(Linearisation {
             speed,
             psi_eq: lin.equilibrium[PSI],
+            equilibrium: std::array::from_fn(|i| lin.equilibrium[i]),
             a0: array(&lin.a0),
             a1: array(&lin.a1),
             delay: if lin.has_delay() { lin.delay } else { 0.0 },
@@ -313,8 +316,7 @@ impl Linearisation {
         let matrix = |m: &[[f64; 3]; 3]| DMatrix::from_fn(3, 3, |i, j| m[i][j]);
         Linear {
             speed: self.speed,
-            // Settled string: y₁ = σψ (the counts and roots read only the matrices).
-            equilibrium: vec![self.psi_eq, 0.0, f64::NAN],
+            equilibrium: self.equilibrium.to_vec(),
             a0: matrix(&self.a0),
             a1: matrix(&self.a1),
             delay: self.delay,
