@@ -586,9 +586,15 @@ pub fn null_vector(m: &DMatrix<C64>) -> Option<DVector<C64>> {
     let cofactor_row = |i: usize| {
         DVector::from_fn(n, |j, _| {
             let skip = |k: usize, gap: usize| if k < gap { k } else { k + 1 };
-            let minor = DMatrix::from_fn(n - 1, n - 1, |r, c| m[(skip(r, i), skip(c, j))]);
+            let entry = |r: usize, c: usize| m[(skip(r, i), skip(c, j))];
             let sign = if (i + j) & 1 == 0 { 1.0 } else { -1.0 };
-            minor.determinant() * sign
+            let det = if n == 3 {
+                // On the stack, nalgebra's 2×2 closed form (as for a dynamic 2×2).
+                nalgebra::Matrix2::from_fn(entry).determinant()
+            } else {
+                DMatrix::from_fn(n - 1, n - 1, entry).determinant()
+            };
+            det * sign
         })
     };
     let best = (0..n)
@@ -639,14 +645,17 @@ impl<Y: System> Forms<'_, Y> {
     /// One hyper-dual evaluation of the right-hand side.
     fn mixed(&self, d: [&Direction; 3]) -> Mixed {
         let n = self.x.len();
-        let at = |part: usize| -> Vec<HyperHyperDual64> {
-            (0..n)
-                .map(|i| seeded(self.x[i], d[0][part][i], d[1][part][i], d[2][part][i]))
-                .collect()
-        };
-        let (x, xd) = (at(0), at(1));
-        let mut dx = vec![HyperHyperDual64::constant(0.0); n];
-        self.sys.rhs(self.speed, &x, &xd, &mut dx);
+        // The present state, the delayed one and the rates, in one allocation.
+        let mut buffer: Vec<HyperHyperDual64> = (0..2 * n)
+            .map(|k| {
+                let (part, i) = (k / n, k % n);
+                seeded(self.x[i], d[0][part][i], d[1][part][i], d[2][part][i])
+            })
+            .chain(std::iter::repeat_n(HyperHyperDual64::constant(0.0), n))
+            .collect();
+        let (states, dx) = buffer.split_at_mut(2 * n);
+        let (x, xd) = states.split_at(n);
+        self.sys.rhs(self.speed, x, xd, dx);
         let field = |f: fn(&HyperHyperDual64) -> f64| DVector::from_iterator(n, dx.iter().map(f));
         Mixed {
             b12: field(|v| v.eps1eps2),
