@@ -254,13 +254,31 @@ impl Linear {
     }
 }
 
+/// A speed the analysis can linearise at: finite and positive.
+pub fn check_speed(speed: f64) -> Result<(), OnsetError> {
+    if speed.is_finite() && speed > 0.0 {
+        Ok(())
+    } else {
+        Err(OnsetError::InvalidRange(format!(
+            "speed must be > 0 m/s, got {speed}"
+        )))
+    }
+}
+
+/// A speed range the scan can cover: 0 < from < to, both finite.
+pub fn check_speed_range((lo, hi): (f64, f64)) -> Result<(), OnsetError> {
+    if lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo {
+        Ok(())
+    } else {
+        Err(OnsetError::InvalidRange(format!(
+            "speed range must satisfy 0 < from < to, got {lo}..{hi} m/s"
+        )))
+    }
+}
+
 /// The linearisation about the system's equilibrium at `speed`.
 pub fn linearise<Y: System>(sys: &Y, speed: f64) -> Result<Linear, OnsetError> {
-    if !(speed.is_finite() && speed > 0.0) {
-        return Err(OnsetError::InvalidRange(format!(
-            "speed must be > 0 m/s, got {speed}"
-        )));
-    }
+    check_speed(speed)?;
     let equilibrium = sys.equilibrium(speed)?;
     let (a0, a1) = sys.jacobians(speed, &equilibrium);
     let delay = sys.delay(speed);
@@ -782,12 +800,8 @@ pub const SCAN_POINTS: usize = 240;
 
 /// Every crossing of the imaginary axis for speeds in `range`, in increasing speed.
 pub fn hopf_points<Y: System>(sys: &Y, range: (f64, f64)) -> Result<Vec<Crossing>, OnsetError> {
+    check_speed_range(range)?;
     let (lo, hi) = range;
-    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
-        return Err(OnsetError::InvalidRange(format!(
-            "speed range must satisfy 0 < from < to, got {lo}..{hi} m/s"
-        )));
-    }
     let count_at = |v: f64| sys.unstable_count_at(v);
     let ratio = (hi / lo).powf(1.0 / (SCAN_POINTS - 1) as f64);
     let mut points = Vec::new();

@@ -169,11 +169,7 @@ impl System for Gear<'_> {
     }
 
     fn unstable_count_at(&self, speed: f64) -> Result<usize, OnsetError> {
-        if !(speed.is_finite() && speed > 0.0) {
-            return Err(OnsetError::InvalidRange(format!(
-                "speed must be > 0 m/s, got {speed}"
-            )));
-        }
+        hopf::check_speed(speed)?;
         // The fast path: no delay, three states, a decision of Routh–Hurwitz.
         if self.delay_distance.is_none() {
             if let Some(n) = routh_hurwitz_unstable(&self.jacobian_arrays(speed).0) {
@@ -428,12 +424,8 @@ pub fn hopf_points(
     load: f64,
     range: (f64, f64),
 ) -> Result<Vec<HopfPoint>, OnsetError> {
-    let (lo, hi) = range;
-    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
-        return Err(OnsetError::InvalidRange(format!(
-            "speed range must satisfy 0 < from < to, got {lo}..{hi} m/s"
-        )));
-    }
+    // The range first, then the load, then the parameters: the order of the messages.
+    hopf::check_speed_range(range)?;
     if !(load.is_finite() && load >= 0.0) {
         return Err(OnsetError::InvalidRange(format!(
             "vertical load must be >= 0 N, got {load}"

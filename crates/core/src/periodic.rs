@@ -81,6 +81,11 @@ fn rhs_with_tangents<Y: System>(
     (value, tangent)
 }
 
+/// x + c·k, a Runge–Kutta stage's argument.
+fn shifted(x: &[f64], k: &[f64], c: f64) -> Vec<f64> {
+    x.iter().zip(k).map(|(a, b)| a + c * b).collect()
+}
+
 /// One classical Runge–Kutta step of the state and its tangents.
 fn rk4_step<Y: System>(
     sys: &Y,
@@ -89,9 +94,6 @@ fn rk4_step<Y: System>(
     phi: &DMatrix<f64>,
     h: f64,
 ) -> (Vec<f64>, DMatrix<f64>) {
-    let shifted = |x: &[f64], k: &[f64], c: f64| -> Vec<f64> {
-        x.iter().zip(k).map(|(a, b)| a + c * b).collect()
-    };
     let (k1, p1) = rhs_with_tangents(sys, speed, x, phi);
     let (k2, p2) = rhs_with_tangents(
         sys,
@@ -140,9 +142,6 @@ fn flow<Y: System>(
 pub fn simulate<Y: System>(sys: &Y, speed: f64, x0: &[f64], time: f64, steps: usize) -> Vec<f64> {
     let h = time / steps as f64;
     let mut x = x0.to_vec();
-    let shifted = |x: &[f64], k: &[f64], c: f64| -> Vec<f64> {
-        x.iter().zip(k).map(|(a, b)| a + c * b).collect()
-    };
     for _ in 0..steps {
         let k1 = rhs_f64(sys, speed, &x);
         let k2 = rhs_f64(sys, speed, &shifted(&x, &k1, 0.5 * h));
