@@ -1,4 +1,4 @@
-//! Every relative link in README.md and docs/*.md resolves: the file it names exists in
+//! Every relative link in README.md, docs/*.md and the crates' READMEs resolves: the file it names exists in
 //! the repository, and a `#fragment` names a heading of that page (GitHub's anchors:
 //! lower case, punctuation dropped, spaces as hyphens). Links to the web are not
 //! followed (no network in CI).
@@ -18,6 +18,12 @@ fn pages() -> Vec<PathBuf> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "md"))
         .collect();
+    let crates = std::fs::read_dir(root().join("crates")).expect("crates/");
+    more.extend(
+        crates
+            .filter_map(|e| e.ok().map(|e| e.path().join("README.md")))
+            .filter(|p| p.is_file()),
+    );
     more.sort();
     pages.extend(more);
     pages

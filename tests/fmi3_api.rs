@@ -875,7 +875,7 @@ fn answers_are(u: &Unit3, list: &[Declared], all: &[u32], state: &str) {
 /// The gear's FMI 3.0 <ModelStructure> (checked against the committed FMI 2.0 one) and
 /// every value reference of its variables.
 fn gear_structure() -> (Vec<Declared>, Vec<Declared>, Vec<u32>) {
-    let xml = nose_gear_shimmy::fmi::fmi3::model_description::model_description_xml().unwrap();
+    let xml = nose_gear_shimmy::fmi::model_description_xml_fmi3().unwrap();
     let (outputs, initial) = model_structure3(&xml);
     let committed = std::fs::read_to_string(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -117,8 +117,8 @@ type Declared = Vec<(u32, Vec<u32>)>;
 
 /// The FMI 3.0 model description's `<ModelStructure>`: (Outputs, InitialUnknowns).
 fn model_structure() -> (Declared, Declared) {
-    let xml = nose_gear_shimmy::fmi::fmi3::model_description::model_description_xml()
-        .expect("the FMI 3.0 model description");
+    let xml =
+        nose_gear_shimmy::fmi::model_description_xml_fmi3().expect("the FMI 3.0 model description");
     let structure = xml
         .split("<ModelStructure>")
         .nth(1)

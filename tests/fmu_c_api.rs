@@ -399,7 +399,7 @@ fn solver_failure_is_a_discard_with_last_successful_time() {
         let mut term = 0;
         assert_eq!(fmi2GetBooleanStatus(c, fmi2Terminated, &mut term), fmi2OK);
         assert_eq!(term, fmi2True);
-        let mut s = 0;
+        let mut s = fmi2OK;
         assert_eq!(fmi2GetStatus(c, fmi2DoStepStatus, &mut s), fmi2Discard);
         assert!(f.log.text().contains("asynchronous"));
         refused(

@@ -2,7 +2,8 @@
 //! table generates. Regenerate with `UPDATE_MODEL_DESCRIPTION=1 cargo test`.
 
 use nose_gear_shimmy::fmi::gear;
-use nose_gear_shimmy::fmi::model_description::{model_description_xml, UNITS};
+use nose_gear_shimmy::fmi::gear::UNITS;
+use nose_gear_shimmy::fmi::model_description_xml;
 use nose_gear_shimmy::fmi::variables::Causality;
 use std::path::Path;
 

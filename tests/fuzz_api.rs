@@ -1412,7 +1412,7 @@ impl<M: FmuModel> World<M> {
                 | F::GetStringStatus => {
                     let kind = *self.rng.pick(&[0, 1, 2, 3, 2, 3, 4, -1, 1000]);
                     let null_value = self.rng.chance(0.1);
-                    let mut st_v: fmi2Status = -7;
+                    let mut st_v = Status(-7);
                     let mut r_v = f64::NAN;
                     let mut i_v: fmi2Integer = -7;
                     let mut b_v: fmi2Boolean = -7;

@@ -31,6 +31,11 @@ cargo fmt --all -- --check
 step "cargo clippy --all-targets -- -D warnings"
 cargo clippy --release --workspace --all-targets -- -D warnings
 
+step "the FMI layer with one standard each (features fmi2, fmi3)"
+for feature in fmi2 fmi3; do
+    cargo clippy --release --quiet -p fmi-layer --no-default-features --features "$feature" -- -D warnings
+done
+
 step "cargo doc"
 RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 

@@ -729,7 +729,7 @@ fn the_model_description_lists_the_variables_with_their_value_references() {
         "{xml}"
     );
     // The gear's description is a different model.
-    let gear = nose_gear_shimmy::fmi::model_description::model_description_xml().unwrap();
+    let gear = nose_gear_shimmy::fmi::model_description_xml().unwrap();
     assert!(!gear.contains(oscillator::guid()));
 }
 

@@ -11,7 +11,7 @@ use library::LibraryInfo;
 
 use shimmy_core::params::TyreKind;
 use shimmy_fmu::api::{EXPORTED, EXPORTED3};
-use shimmy_fmu::model_description::model_description_xml;
+use shimmy_fmu::model_description_xml;
 use shimmy_fmu::variables::{Causality, VarType};
 use shimmy_fmu::MODEL_IDENTIFIER;
 use std::fmt;
@@ -206,7 +206,7 @@ fn write_archive(
     }
     let xml = match standard {
         Standard::Fmi2 => model_description_xml(),
-        Standard::Fmi3 => shimmy_fmu::fmi3::model_description::model_description_xml(),
+        Standard::Fmi3 => shimmy_fmu::model_description_xml_fmi3(),
     }
     .map_err(PackagingError::ModelDescription)?;
     let mut entries: Vec<(String, Vec<u8>)> = vec![

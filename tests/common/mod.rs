@@ -11,7 +11,7 @@ use std::sync::Mutex;
 
 /// Messages received by the logger: (environment pointer, status, category, message).
 pub struct Log {
-    pub messages: Mutex<Vec<(usize, i32, String, String)>>,
+    pub messages: Mutex<Vec<(usize, fmi2Status, String, String)>>,
 }
 
 impl Log {
@@ -20,7 +20,7 @@ impl Log {
             messages: Mutex::new(Vec::new()),
         })
     }
-    pub fn take(&self) -> Vec<(usize, i32, String, String)> {
+    pub fn take(&self) -> Vec<(usize, fmi2Status, String, String)> {
         std::mem::take(&mut *self.messages.lock().unwrap())
     }
     /// The messages so far, joined.

@@ -12,7 +12,8 @@
 #![allow(dead_code)]
 
 use nose_gear_shimmy::codec::{Reader, Writer};
-use nose_gear_shimmy::fmi::model::{FmuModel, ModelInfo, Notes, StepFailed};
+use nose_gear_shimmy::fmi::gear;
+use nose_gear_shimmy::fmi::model::{Capabilities, FmuModel, ModelInfo, Notes, StepFailed};
 use nose_gear_shimmy::fmi::variables::{
     self, Binding, Causality, Dependencies, Initial, VarType, Variability, Variable,
 };
@@ -214,9 +215,20 @@ impl FmuModel for Oscillator {
     fn info() -> ModelInfo {
         ModelInfo {
             identifier: IDENTIFIER,
+            version: "1.0",
+            generation_tool: "the project's tests",
             state_magic: STATE_MAGIC,
+            state_version: 1,
             default_experiment: [0.0, 10.0, 1e-6, 1e-2],
-            output_derivatives: true,
+            capabilities: Capabilities {
+                output_derivatives: true,
+                interpolates_inputs: true,
+            },
+            // Units, their derivatives' and the log categories as the gear declares them.
+            units: gear::UNITS,
+            display_units: gear::DISPLAY_UNITS,
+            derivative_units: gear::DERIVATIVE_UNITS,
+            log_categories: &gear::LOG_CATEGORIES,
         }
     }
 
@@ -224,8 +236,8 @@ impl FmuModel for Oscillator {
         "Damped linear oscillator m x'' + c x' + k x = F(t) (test model)".into()
     }
 
-    fn guid() -> &'static str {
-        guid()
+    fn guid() -> String {
+        guid().to_string()
     }
 
     fn variables() -> &'static [Variable] {

@@ -39,6 +39,10 @@ run help_hopf            hopf --help
 if [ -f "$FMU" ]; then
     unzip -p "$FMU" modelDescription.xml > "$OUT/modelDescription.xml"
     unzip -p "$FMU" documentation/index.html > "$OUT/index.html"
+    FMU3=${FMU%.fmu}-fmi3.fmu
+    if [ -f "$FMU3" ]; then
+        unzip -p "$FMU3" modelDescription.xml > "$OUT/modelDescription-fmi3.xml"
+    fi
     .venv/bin/python - "$FMU" "$OUT" <<'PY'
 import sys
 import numpy as np
@@ -54,6 +58,31 @@ for name, kw in cases.items():
     with open(f"{out}/{name}.txt", "w") as f:
         for row in r:
             f.write(" ".join(float(v).hex() for v in row) + "\n")
+
+# The serialized FMU state after 0.5 s of each tyre model: its bytes are the format.
+import shutil
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+md = read_model_description(fmu)
+unzipped = extract(fmu)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+for tyre in (1, 2, 3):
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="snapshot")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setInteger([vr["tyreModel"]], [tyre])
+    s.setReal([vr["V"]], [30.0])
+    s.exitInitializationMode()
+    for i in range(50):
+        s.doStep(i * 0.01, 0.01)
+    state = s.serializeFMUstate(s.getFMUstate())
+    with open(f"{out}/fmu_state_tyre{tyre}.hex", "w") as f:
+        f.write(bytes(state).hex() + "\n")
+    s.terminate()
+    s.freeInstance()
+shutil.rmtree(unzipped, ignore_errors=True)
 PY
 fi
 echo "snapshot written to $OUT"

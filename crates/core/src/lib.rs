@@ -15,7 +15,7 @@
 #![warn(unreachable_pub)]
 #![allow(clippy::needless_range_loop)]
 
-pub mod codec;
+pub use model_values::codec;
 pub mod hopf;
 pub mod integrator;
 pub mod model;

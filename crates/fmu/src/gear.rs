@@ -16,8 +16,9 @@
 //! and derivatives at every communication point, as the standard intends, gets exactly
 //! what it asks for, and one that sets a ramp once gets that ramp.
 
-use crate::model::{FmuModel, ModelInfo, Notes, StepFailed};
-use crate::variables::{
+use fmi_layer::logging::Categories;
+use fmi_layer::model::{Capabilities, Exponents, FmuModel, ModelInfo, Notes, StepFailed};
+use fmi_layer::variables::{
     self, Binding, Causality, Dependencies, Initial, VarType, Variability, Variable,
 };
 use shimmy_core::codec::{DecodeError, Reader, Writer};
@@ -31,6 +32,81 @@ use shimmy_core::simulation::{Simulation, StepFailure};
 
 /// `modelIdentifier` and `modelName`.
 pub const MODEL_IDENTIFIER: &str = "NoseGearShimmy";
+
+/// The version of the gear's FMU state ([`ModelInfo::state_version`]). 4: the FMI layer's
+/// envelope (state-machine state, start and stop time, communication point) and then
+/// the gear's part described at [`Gear::encode`]. Earlier: 3 stored the parameters
+/// twice, before the FMI layer was generic over the model; 2 had no tolerance flag; 1
+/// held 5-coefficient delay segments and no integration method.
+pub const STATE_VERSION: u32 = 4;
+
+/// The units the variable table uses, with their SI base-unit exponents (kg, m, s, A, K,
+/// mol, cd, rad).
+pub const UNITS: &[(&str, Exponents)] = &[
+    ("m", [0, 1, 0, 0, 0, 0, 0, 0]),
+    ("m/s", [0, 1, -1, 0, 0, 0, 0, 0]),
+    ("rad", [0, 0, 0, 0, 0, 0, 0, 1]),
+    ("rad/s", [0, 0, -1, 0, 0, 0, 0, 1]),
+    ("N", [1, 1, -2, 0, 0, 0, 0, 0]),
+    ("N.m", [1, 2, -2, 0, 0, 0, 0, 0]),
+    ("N.m.s/rad", [1, 2, -1, 0, 0, 0, 0, -1]),
+    ("N.m/rad", [1, 2, -2, 0, 0, 0, 0, -1]),
+    ("N.m/rad2", [1, 2, -2, 0, 0, 0, 0, -2]),
+    ("N.m/rad3", [1, 2, -2, 0, 0, 0, 0, -3]),
+    ("N/m2", [1, -1, -2, 0, 0, 0, 0, 0]),
+    ("kg.m2", [1, 2, 0, 0, 0, 0, 0, 0]),
+    ("1/rad", [0, 0, 0, 0, 0, 0, 0, -1]),
+    ("m/rad", [0, 1, 0, 0, 0, 0, 0, -1]),
+    ("s", [0, 0, 1, 0, 0, 0, 0, 0]),
+    ("kg", [1, 0, 0, 0, 0, 0, 0, 0]),
+    ("m/s2", [0, 1, -2, 0, 0, 0, 0, 0]),
+    ("N/m", [1, 0, -2, 0, 0, 0, 0, 0]),
+    ("N.s/m", [1, 0, -1, 0, 0, 0, 0, 0]),
+    ("N/s", [1, 1, -3, 0, 0, 0, 0, 0]),
+];
+
+/// Angles and rates are shown in degrees: (unit, display unit, factor).
+pub const DISPLAY_UNITS: &[(&str, &str, f64)] = &[
+    ("rad", "deg", 57.29577951308232),
+    ("rad/s", "deg/s", 57.29577951308232),
+];
+
+/// The units of the inputs' first derivatives (FMI 3.0's `der(V)`, `der(Fz)`).
+pub const DERIVATIVE_UNITS: &[(&str, &str)] = &[
+    ("m", "m/s"),
+    ("m/s", "m/s2"),
+    ("rad", "rad/s"),
+    ("N", "N/s"),
+];
+
+/// The log categories, by the layer's `Category`, then the one switching all.
+pub const LOG_CATEGORIES: Categories = [
+    ("logEvents", "State changes and informative messages"),
+    ("logStatusWarning", "Messages with status fmi2Warning"),
+    (
+        "logStatusDiscard",
+        "Messages with status fmi2Discard (a step that could not be completed)",
+    ),
+    (
+        "logStatusError",
+        "Messages with status fmi2Error (invalid arguments, illegal call sequence)",
+    ),
+    (
+        "logStatusFatal",
+        "Messages with status fmi2Fatal (internal errors)",
+    ),
+    ("logAll", "All of the above"),
+];
+
+/// The gear's FMI 2.0 `modelDescription.xml`.
+pub fn model_description_xml() -> Result<String, String> {
+    fmi_layer::model_description::model_description_xml_of::<Gear>()
+}
+
+/// The gear's FMI 3.0 `modelDescription.xml`.
+pub fn model_description_xml_fmi3() -> Result<String, String> {
+    fmi_layer::fmi3::model_description::model_description_xml_of::<Gear>()
+}
 
 /// The parameter whose value the importer's tolerance (fmi2SetupExperiment) replaces.
 const TOLERANCE: &str = "tolerance";
@@ -444,9 +520,19 @@ impl FmuModel for Gear {
     fn info() -> ModelInfo {
         ModelInfo {
             identifier: MODEL_IDENTIFIER,
+            version: env!("CARGO_PKG_VERSION"),
+            generation_tool: concat!("nose-gear-shimmy ", env!("CARGO_PKG_VERSION")),
             state_magic: *b"NGS1",
+            state_version: STATE_VERSION,
             default_experiment: [0.0, 10.0, Parameters::default().tolerance, 1e-3],
-            output_derivatives: true,
+            capabilities: Capabilities {
+                output_derivatives: true,
+                interpolates_inputs: true,
+            },
+            units: UNITS,
+            display_units: DISPLAY_UNITS,
+            derivative_units: DERIVATIVE_UNITS,
+            log_categories: &LOG_CATEGORIES,
         }
     }
 
@@ -457,8 +543,8 @@ impl FmuModel for Gear {
         )
     }
 
-    fn guid() -> &'static str {
-        guid()
+    fn guid() -> String {
+        guid().to_string()
     }
 
     #[inline]
@@ -653,6 +739,12 @@ impl FmuModel for Gear {
         }
     }
 
+    /// Simulation flag (u8), then either every parameter of `PARAMETERS` (count u64,
+    /// values f64) or the simulation (`Simulation::write_state`, which holds the
+    /// parameters: state, integrator step size, FSAL derivative, solver options incl. the
+    /// integration method, tyre memory incl. the von Schlippe delay history of
+    /// 8-coefficient segments); speed, speed rate, load, load rate (f64); whether the
+    /// parameter `tolerance` was set explicitly (u8).
     fn encode(&self, w: &mut Writer) {
         match &self.phase {
             Phase::Setup(params) => {

@@ -1,9 +1,9 @@
 //! C types of the FMI 3.0 headers (`fmi3PlatformTypes.h`, `fmi3FunctionTypes.h`).
 //!
-//! `fmi3Status` has the values of `fmi2Status` (OK 0 … Fatal 4), so the layer's
-//! [`Instance`](crate::instance::Instance) answers both standards with the same codes.
+//! `fmi3Status` is the layer's [`Status`], as `fmi2Status` is.
 #![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
 
+pub use crate::types::Status;
 use std::os::raw::{c_char, c_int, c_void};
 
 pub type fmi3Instance = *mut c_void;
@@ -29,13 +29,13 @@ pub type fmi3Binary = *const fmi3Byte;
 /// C99 `bool`.
 pub type fmi3Clock = bool;
 
-/// `fmi3Status` (a C enum: int-sized).
-pub type fmi3Status = c_int;
-pub const fmi3OK: fmi3Status = 0;
-pub const fmi3Warning: fmi3Status = 1;
-pub const fmi3Discard: fmi3Status = 2;
-pub const fmi3Error: fmi3Status = 3;
-pub const fmi3Fatal: fmi3Status = 4;
+/// `fmi3Status`: the layer's one status type ([`Status`]).
+pub type fmi3Status = Status;
+pub const fmi3OK: fmi3Status = Status::OK;
+pub const fmi3Warning: fmi3Status = Status::WARNING;
+pub const fmi3Discard: fmi3Status = Status::DISCARD;
+pub const fmi3Error: fmi3Status = Status::ERROR;
+pub const fmi3Fatal: fmi3Status = Status::FATAL;
 
 /// `fmi3DependencyKind` (a C enum).
 pub type fmi3DependencyKind = c_int;

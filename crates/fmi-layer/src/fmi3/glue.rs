@@ -51,7 +51,7 @@ pub unsafe extern "C" fn fmi3SetDebugLogging<M: FmuModel>(
 
 /// Logs a refused instantiation (when there is a logger: FMI 3.0 allows NULL) and
 /// returns NULL.
-unsafe fn refuse_instantiation(
+unsafe fn refuse_instantiation<M: FmuModel>(
     log: LogMessage,
     env: fmi3InstanceEnvironment,
     function: &str,
@@ -62,7 +62,7 @@ unsafe fn refuse_instantiation(
             callback,
             env,
             fmi3Error,
-            logging::CATEGORIES[Category::StatusError as usize].0,
+            M::info().log_categories[Category::StatusError as usize].0,
             &format!("{function}: {message}"),
         );
     }
@@ -79,7 +79,7 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange<M: FmuModel>(
     logMessage: LogMessage,
 ) -> fmi3Instance {
     catch_unwind(AssertUnwindSafe(|| {
-        refuse_instantiation(
+        refuse_instantiation::<M>(
             logMessage,
             instanceEnvironment,
             "fmi3InstantiateModelExchange",
@@ -102,7 +102,7 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution<M: FmuModel>(
     _unlockPreemption: UnlockPreemption,
 ) -> fmi3Instance {
     catch_unwind(AssertUnwindSafe(|| {
-        refuse_instantiation(
+        refuse_instantiation::<M>(
             logMessage,
             instanceEnvironment,
             "fmi3InstantiateScheduledExecution",
@@ -125,7 +125,7 @@ unsafe fn instantiate_co_simulation<M: FmuModel>(
     log: LogMessage,
 ) -> fmi3Instance {
     const F: &str = "fmi3InstantiateCoSimulation";
-    let fail = |message: &str| refuse_instantiation(log, env, F, message);
+    let fail = |message: &str| refuse_instantiation::<M>(log, env, F, message);
     let name = c_str(instance_name).unwrap_or_default();
     if name.trim().is_empty() {
         return fail("instanceName is NULL, empty or only white space");
@@ -150,7 +150,7 @@ unsafe fn instantiate_co_simulation<M: FmuModel>(
             "requiredIntermediateVariables lists {n_required} variables, but this FMU provides no intermediate update (providesIntermediateUpdate = false; no variable has intermediateUpdate = true)"
         ));
     }
-    let logger = Logger::new_fmi3(log, env, &name, logging_on);
+    let logger = Logger::new_fmi3(log, env, &name, M::info().log_categories, logging_on);
     // FMI 3.0 passes a native path (with a trailing separator), not a URI.
     let resource_dir = c_str(resource_path).map(PathBuf::from);
     let inst = Instance::<M>::new_for(API, &name, logger, resource_dir);
@@ -665,7 +665,9 @@ macro_rules! fmi3_signatures {
 
 /// Exports the 75 FMI 3.0 functions of `$model` (an
 /// [`FmuModel`](crate::model::FmuModel)) under their C names, from the module it is
-/// invoked in (the same library may export FMI 2.0's with [`crate::export_fmi2!`]).
+/// invoked in (the same library may export FMI 2.0's with `export_fmi2!`). (Feature
+/// `fmi3`.)
+#[cfg(feature = "fmi3")]
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
@@ -685,3 +687,82 @@ crate::fmi3_signatures!(
     "The 75 FMI 3.0 functions of one model, as function pointers: how a master that \
      loads a library sees them, and how the tests drive a model that is not exported."
 );
+
+/// The names of the 75 functions of `fmi3Functions.h` [`crate::export_fmi3!`] exports.
+pub const FMI3_FUNCTIONS: [&str; 75] = [
+    "fmi3GetVersion",
+    "fmi3SetDebugLogging",
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3FreeInstance",
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3EnterEventMode",
+    "fmi3Terminate",
+    "fmi3Reset",
+    "fmi3GetFloat32",
+    "fmi3GetFloat64",
+    "fmi3GetInt8",
+    "fmi3GetUInt8",
+    "fmi3GetInt16",
+    "fmi3GetUInt16",
+    "fmi3GetInt32",
+    "fmi3GetUInt32",
+    "fmi3GetInt64",
+    "fmi3GetUInt64",
+    "fmi3GetBoolean",
+    "fmi3GetString",
+    "fmi3GetBinary",
+    "fmi3GetClock",
+    "fmi3SetFloat32",
+    "fmi3SetFloat64",
+    "fmi3SetInt8",
+    "fmi3SetUInt8",
+    "fmi3SetInt16",
+    "fmi3SetUInt16",
+    "fmi3SetInt32",
+    "fmi3SetUInt32",
+    "fmi3SetInt64",
+    "fmi3SetUInt64",
+    "fmi3SetBoolean",
+    "fmi3SetString",
+    "fmi3SetBinary",
+    "fmi3SetClock",
+    "fmi3GetNumberOfVariableDependencies",
+    "fmi3GetVariableDependencies",
+    "fmi3GetFMUState",
+    "fmi3SetFMUState",
+    "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState",
+    "fmi3DeserializeFMUState",
+    "fmi3GetDirectionalDerivative",
+    "fmi3GetAdjointDerivative",
+    "fmi3EnterConfigurationMode",
+    "fmi3ExitConfigurationMode",
+    "fmi3GetIntervalDecimal",
+    "fmi3GetIntervalFraction",
+    "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction",
+    "fmi3SetIntervalDecimal",
+    "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal",
+    "fmi3SetShiftFraction",
+    "fmi3EvaluateDiscreteStates",
+    "fmi3UpdateDiscreteStates",
+    "fmi3EnterContinuousTimeMode",
+    "fmi3CompletedIntegratorStep",
+    "fmi3SetTime",
+    "fmi3SetContinuousStates",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators",
+    "fmi3GetContinuousStates",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators",
+    "fmi3GetNumberOfContinuousStates",
+    "fmi3EnterStepMode",
+    "fmi3GetOutputDerivatives",
+    "fmi3DoStep",
+    "fmi3ActivateModelPartition",
+];

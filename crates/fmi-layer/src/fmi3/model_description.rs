@@ -8,6 +8,8 @@
 //! instead of `<ScalarVariable>`, an `instantiationToken` instead of a `guid`, the
 //! Co-Simulation capability flags of FMI 3.0, and `ModelStructure` entries that name
 //! variables by value reference instead of by index.
+// Without the feature the writer is not built; the parts the other standard shares stay.
+#![cfg_attr(not(feature = "fmi3"), allow(dead_code, unused_imports))]
 
 use super::dependencies::{unknowns, Phase};
 use super::glue::instantiation_token;
@@ -19,15 +21,6 @@ use crate::model_description::{
 };
 use crate::variables::Variable;
 use serde::Serialize;
-
-/// The unit of an input's first derivative (a unit without one here makes the model
-/// description fail, naming it).
-pub const DERIVATIVE_UNITS: &[(&str, &str)] = &[
-    ("m", "m/s"),
-    ("m/s", "m/s2"),
-    ("rad", "rad/s"),
-    ("N", "N/s"),
-];
 
 #[derive(Serialize)]
 struct Token {
@@ -153,12 +146,16 @@ fn model_structure_list<M: FmuModel>(phase: Phase) -> Result<Vec<Unknown>, Strin
 }
 
 /// The unit of the derivative of a variable in `unit`.
-pub fn derivative_unit(name: &str, unit: Option<&str>) -> Result<Option<&'static str>, String> {
+pub fn derivative_unit<M: FmuModel>(
+    name: &str,
+    unit: Option<&str>,
+) -> Result<Option<&'static str>, String> {
     match unit {
         None => Err(format!(
             "'{name}' has no unit, so its derivative has none this FMU declares"
         )),
-        Some(u) => DERIVATIVE_UNITS
+        Some(u) => M::info()
+            .derivative_units
             .iter()
             .find(|(base, _)| *base == u)
             .map(|(_, d)| Some(*d))
@@ -166,12 +163,8 @@ pub fn derivative_unit(name: &str, unit: Option<&str>) -> Result<Option<&'static
     }
 }
 
-/// The gear's FMI 3.0 `modelDescription.xml`.
-pub fn model_description_xml() -> Result<String, String> {
-    model_description_xml_of::<crate::gear::Gear>()
-}
-
-/// The complete FMI 3.0 `modelDescription.xml` text of model `M`.
+/// The complete FMI 3.0 `modelDescription.xml` text of model `M` (feature `fmi3`).
+#[cfg(feature = "fmi3")]
 pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
     let info = M::info();
     let vars = M::variables();
@@ -209,7 +202,7 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
     );
     for (input, vr) in derivatives::<M>() {
         let name = derivative_name(input);
-        let unit = derivative_unit(input.name, input.unit)?;
+        let unit = derivative_unit::<M>(input.name, input.unit)?;
         units.push((name.clone(), unit, None));
         variables.push(TypedVariable::Float64(Float64 {
             common: Common {
@@ -253,15 +246,18 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
             provides_adjoint_derivatives: false,
             provides_per_element_dependencies: false,
             can_handle_variable_communication_step_size: true,
-            max_output_derivative_order: u32::from(info.output_derivatives),
+            max_output_derivative_order: u32::from(info.capabilities.output_derivatives),
             provides_intermediate_update: false,
             might_return_early_from_do_step: false,
             can_return_early_after_intermediate_update: false,
             has_event_mode: false,
             provides_evaluate_discrete_states: false,
         },
-        unit_definitions: unit_definitions(units.iter().map(|(n, u, d)| (n.as_str(), *u, *d)))?,
-        log_categories: log_categories(),
+        unit_definitions: unit_definitions(
+            &info,
+            units.iter().map(|(n, u, d)| (n.as_str(), *u, *d)),
+        )?,
+        log_categories: log_categories(&info),
         default_experiment: DefaultExperiment::of(&info),
         model_variables: ModelVariables { variables },
         model_structure: ModelStructure {

@@ -14,14 +14,38 @@ pub type fmi2Char = c_char;
 pub type fmi2String = *const fmi2Char;
 pub type fmi2Byte = c_char;
 
-/// `fmi2Status` (a C enum: int-sized).
-pub type fmi2Status = c_int;
-pub const fmi2OK: fmi2Status = 0;
-pub const fmi2Warning: fmi2Status = 1;
-pub const fmi2Discard: fmi2Status = 2;
-pub const fmi2Error: fmi2Status = 3;
-pub const fmi2Fatal: fmi2Status = 4;
-pub const fmi2Pending: fmi2Status = 5;
+/// What every function of both standards returns. `fmi2Status` and `fmi3Status` are C
+/// enums of int size with the same values (OK 0 … Fatal 4; only FMI 2.0 has Pending), so
+/// one type serves both, and the layer answers either standard with the same codes.
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Status(pub c_int);
+
+impl Status {
+    pub const OK: Status = Status(0);
+    pub const WARNING: Status = Status(1);
+    pub const DISCARD: Status = Status(2);
+    pub const ERROR: Status = Status(3);
+    pub const FATAL: Status = Status(4);
+    /// FMI 2.0 only (asynchronous steps, which this layer does not offer).
+    pub const PENDING: Status = Status(5);
+}
+
+/// The C value, as a C caller sees it.
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+/// `fmi2Status`.
+pub type fmi2Status = Status;
+pub const fmi2OK: fmi2Status = Status::OK;
+pub const fmi2Warning: fmi2Status = Status::WARNING;
+pub const fmi2Discard: fmi2Status = Status::DISCARD;
+pub const fmi2Error: fmi2Status = Status::ERROR;
+pub const fmi2Fatal: fmi2Status = Status::FATAL;
+pub const fmi2Pending: fmi2Status = Status::PENDING;
 
 /// `fmi2Type`.
 pub type fmi2Type = c_int;

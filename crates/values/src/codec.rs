@@ -126,3 +126,10 @@ impl<'a> Reader<'a> {
         Ok(())
     }
 }
+
+/// A model's `decode` reports its failures as text.
+impl From<DecodeError> for String {
+    fn from(e: DecodeError) -> String {
+        e.0
+    }
+}

@@ -9,9 +9,9 @@
 //!   `fmi2SetRealInputDerivatives` (order 1) does, with the same meaning: the slope at the
 //!   start of the next step, kept until set again.
 //!
-//! Value references: from [`FmuModel::fmi3_value_references_from`] on (1000 for the
-//! gear: `time` 1000, `der(V)` 1001, `der(Fz)` 1002); every other variable has the value
-//! reference it has in FMI 2.0.
+//! Value references: from [`FmuModel::fmi3_value_references_from`] on (by default 1000:
+//! `time` 1000, then `der(<input>)` of Real input i at 1001 + i); every other variable
+//! has the value reference it has in FMI 2.0.
 
 #![allow(non_upper_case_globals, non_snake_case)]
 
@@ -37,6 +37,9 @@ pub fn time_vr<M: FmuModel>() -> u32 {
 
 /// The value reference of `der(input)`.
 pub fn derivative_vr<M: FmuModel>(input: &Variable) -> Option<u32> {
+    if !M::info().capabilities.interpolates_inputs {
+        return None;
+    }
     match input.binding {
         Binding::Input(i) if input.var_type == VarType::Real => u32::try_from(i)
             .ok()?

@@ -5,12 +5,11 @@
 //!
 //! ```text
 //! offset  size  field
-//! 0       4     magic: the model's (NoseGearShimmy: "NGS1")
-//! 4       4     format version (u32) = 4 (3 stored the parameters twice, before the
-//!               FMI layer was generic over the model; 2 had no tolerance flag; 1 held
-//!               5-coefficient delay segments and no integration method); an FMI 3.0
-//!               instance's state has the same format with [`FMI3_TAG`] added
-//!               (0x03000004), so that neither standard's instance restores the other's
+//! 0       4     magic: the model's ([`ModelInfo::state_magic`])
+//! 4       4     format version (u32): the model's payload version
+//!               ([`ModelInfo::state_version`]); an FMI 3.0 instance's state has the
+//!               same format with [`FMI3_TAG`] added, so that neither standard's
+//!               instance restores the other's
 //! 8       8     payload length in bytes (u64)
 //! 16      8     FNV-1a 64 checksum of the payload (u64)
 //! 24      n     payload
@@ -18,33 +17,31 @@
 //!
 //! Payload: state-machine state (u8); start time (f64); stop time flag (u8) and value
 //! (f64); current communication point and last successful time (f64); then the model's
-//! part ([`FmuModel::encode`]). The gear's: simulation flag (u8), then either every
-//! parameter of `PARAMETERS` (count u64, values f64) or the simulation
-//! (`Simulation::write_state`, which holds the parameters: state, integrator step size,
-//! FSAL derivative, solver options incl. the integration method, tyre memory incl. the
-//! von Schlippe delay history of 8-coefficient segments); speed, speed rate, load, load
-//! rate (f64); whether the parameter `tolerance` was set explicitly (u8).
+//! part ([`FmuModel::encode`]). This layer's part has one layout for every model; were
+//! it to change, every model's version would have to change with it.
 //!
 //! Decoding checks the magic, version, length, checksum, every value's range and that no
 //! byte is left over; any failure is an error and produces nothing.
 
 use super::instance::Core;
 use super::model::FmuModel;
+#[cfg(doc)]
+use super::model::ModelInfo;
 use super::state_machine::{Api, FmuState};
 use super::variables::fnv1a64;
-use shimmy_core::codec::{Reader, Writer};
+use model_values::codec::{DecodeError, Reader, Writer};
 
-pub const VERSION: u32 = 4;
-
-/// Added to [`VERSION`] in the states of FMI 3.0 instances: FMI 3.0 and FMI 2.0 instances
-/// of this FMU refuse each other's states by name.
+/// Added to the model's payload version ([`crate::model::ModelInfo::state_version`]) in
+/// the states of FMI 3.0 instances: FMI 3.0 and FMI 2.0 instances of one FMU refuse
+/// each other's states by name.
 pub const FMI3_TAG: u32 = 0x0300_0000;
 
-/// The version field of the states of `api`'s instances.
-pub fn version_of(api: Api) -> u32 {
+/// The version field of the states of `api`'s instances of model `M`.
+pub fn version_of<M: FmuModel>(api: Api) -> u32 {
+    let version = M::info().state_version;
     match api {
-        Api::Fmi2 => VERSION,
-        Api::Fmi3 => VERSION | FMI3_TAG,
+        Api::Fmi2 => version,
+        Api::Fmi3 => version | FMI3_TAG,
     }
 }
 
@@ -59,6 +56,7 @@ pub enum StateError {
     },
     Version {
         found: u32,
+        expected: u32,
     },
     /// A state of this format saved by an instance of the other standard.
     OtherApi {
@@ -87,9 +85,9 @@ impl std::fmt::Display for StateError {
                 "{len} bytes is shorter than the {HEADER_LEN}-byte header (truncated)"
             ),
             StateError::BadMagic { model } => write!(f, "bad magic: not a {model} FMU state"),
-            StateError::Version { found } => write!(
+            StateError::Version { found, expected } => write!(
                 f,
-                "format version {found} is not supported (this build reads {VERSION}; a state \
+                "format version {found} is not supported (this build reads {expected}; a state \
                  serialized by another version of this FMU cannot be restored)"
             ),
             StateError::OtherApi { found, expected } => write!(
@@ -113,8 +111,8 @@ impl std::fmt::Display for StateError {
 
 impl std::error::Error for StateError {}
 
-impl From<shimmy_core::codec::DecodeError> for StateError {
-    fn from(e: shimmy_core::codec::DecodeError) -> Self {
+impl From<DecodeError> for StateError {
+    fn from(e: DecodeError) -> Self {
         StateError::Field(e.0)
     }
 }
@@ -155,7 +153,7 @@ pub fn encode_for<M: FmuModel>(api: Api, core: &Core<M>) -> Vec<u8> {
     let payload = w.bytes;
     let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
     out.extend_from_slice(&M::info().state_magic);
-    out.extend_from_slice(&version_of(api).to_le_bytes());
+    out.extend_from_slice(&version_of::<M>(api).to_le_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     out.extend_from_slice(&fnv1a64(FNV_SEED, &payload).to_le_bytes());
     out.extend_from_slice(&payload);
@@ -175,12 +173,12 @@ pub fn decode_for<M: FmuModel>(api: Api, bytes: &[u8]) -> Result<Core<M>, StateE
     }
     let mut h = Reader::new(&bytes[4..HEADER_LEN]);
     let version = h.u32("version")?;
-    if version != version_of(api) {
+    if version != version_of::<M>(api) {
         let other = match api {
             Api::Fmi2 => Api::Fmi3,
             Api::Fmi3 => Api::Fmi2,
         };
-        if version == version_of(other) {
+        if version == version_of::<M>(other) {
             return Err(StateError::OtherApi {
                 found: other,
                 expected: api,
@@ -188,6 +186,7 @@ pub fn decode_for<M: FmuModel>(api: Api, bytes: &[u8]) -> Result<Core<M>, StateE
         }
         return Err(StateError::Version {
             found: version & !FMI3_TAG,
+            expected: info.state_version,
         });
     }
     let len = h.u64("length")?;
@@ -251,42 +250,49 @@ pub fn decode_for<M: FmuModel>(api: Api, bytes: &[u8]) -> Result<Core<M>, StateE
 mod tests {
     use super::*;
 
-    use crate::gear::Gear;
+    type Model = crate::ode::Ode<crate::example::Oscillator>;
 
     #[test]
     fn a_state_of_the_previous_format_is_refused_by_name() {
-        let mut bytes = encode(&Core::<Gear>::default());
-        bytes[4..8].copy_from_slice(&3u32.to_le_bytes());
-        let e = decode::<Gear>(&bytes).unwrap_err();
-        assert_eq!(e, StateError::Version { found: 3 });
-        assert!(
-            e.to_string()
-                .contains("format version 3 is not supported (this build reads 4"),
-            "{e}"
+        let mut bytes = encode(&Core::<Model>::default());
+        let version = Model::info().state_version;
+        bytes[4..8].copy_from_slice(&(version + 7).to_le_bytes());
+        let e = decode::<Model>(&bytes).unwrap_err();
+        assert_eq!(
+            e,
+            StateError::Version {
+                found: version + 7,
+                expected: version
+            }
         );
+        let both = format!(
+            "format version {} is not supported (this build reads {version}",
+            version + 7
+        );
+        assert!(e.to_string().contains(&both), "{e}");
         bytes[0] = b'X';
-        let e = decode::<Gear>(&bytes).unwrap_err();
-        assert!(
-            e.to_string().contains("not a NoseGearShimmy FMU state"),
-            "{e}"
-        );
+        let e = decode::<Model>(&bytes).unwrap_err();
+        assert!(e.to_string().contains("not a Oscillator FMU state"), "{e}");
     }
 
     #[test]
     fn each_standard_refuses_the_other_standards_state_by_name() {
-        let core = Core::<Gear>::default();
+        let core = Core::<Model>::default();
         let two = encode(&core);
         let three = encode_for(Api::Fmi3, &core);
-        assert_eq!(&three[4..8], &0x0300_0004u32.to_le_bytes());
-        assert!(decode_for::<Gear>(Api::Fmi3, &three).is_ok());
-        let e = decode_for::<Gear>(Api::Fmi3, &two).unwrap_err();
+        assert_eq!(
+            &three[4..8],
+            &(0x0300_0000 + Model::info().state_version).to_le_bytes()
+        );
+        assert!(decode_for::<Model>(Api::Fmi3, &three).is_ok());
+        let e = decode_for::<Model>(Api::Fmi3, &two).unwrap_err();
         assert!(
             e.to_string().contains(
                 "a state of an FMI 2.0 instance of this FMU; an FMI 3.0 instance cannot restore it"
             ),
             "{e}"
         );
-        let e = decode::<Gear>(&three).unwrap_err();
+        let e = decode::<Model>(&three).unwrap_err();
         assert!(
             e.to_string()
                 .contains("a state of an FMI 3.0 instance of this FMU; an FMI 2.0 instance cannot"),
@@ -296,21 +302,21 @@ mod tests {
 
     #[test]
     fn round_trip_and_every_single_byte_corruption_is_caught() {
-        let mut core = Core::<Gear>::default();
+        let mut core = Core::<Model>::default();
         let bytes = encode(&core);
-        let back = decode::<Gear>(&bytes).unwrap();
+        let back = decode::<Model>(&bytes).unwrap();
         assert_eq!(encode(&back), bytes);
         core.state = FmuState::StepComplete;
         core.model.initialize(0.0).unwrap();
         let bytes = encode(&core);
-        assert_eq!(encode(&decode::<Gear>(&bytes).unwrap()), bytes);
+        assert_eq!(encode(&decode::<Model>(&bytes).unwrap()), bytes);
         for i in 0..bytes.len() {
             let mut b = bytes.clone();
             b[i] ^= 0x10;
-            assert!(decode::<Gear>(&b).is_err(), "flip at {i}");
+            assert!(decode::<Model>(&b).is_err(), "flip at {i}");
         }
         for n in 0..bytes.len() {
-            assert!(decode::<Gear>(&bytes[..n]).is_err(), "truncated to {n}");
+            assert!(decode::<Model>(&bytes[..n]).is_err(), "truncated to {n}");
         }
     }
 }

@@ -12,7 +12,7 @@
 //! depends on its knowns "without a particular structure": every kind is
 //! `fmi3Dependent`. The dependencies do not depend on the operating point or the
 //! parameter values: an output's initial dependencies are those of every alternative
-//! its table row allows (for the gear, every tyre model), as the model description
+//! its table row allows (for a model with alternatives, every alternative), as the model description
 //! lists them.
 
 use super::instance::{extra, Extra};

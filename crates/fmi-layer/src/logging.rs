@@ -24,24 +24,13 @@ pub enum Category {
     StatusFatal = 4,
 }
 
-/// (name, description), indexed by `Category as usize`; `logAll` switches all of them.
-pub const CATEGORIES: [(&str, &str); 5] = [
-    ("logEvents", "State changes and informative messages"),
-    ("logStatusWarning", "Messages with status fmi2Warning"),
-    (
-        "logStatusDiscard",
-        "Messages with status fmi2Discard (a step that could not be completed)",
-    ),
-    (
-        "logStatusError",
-        "Messages with status fmi2Error (invalid arguments, illegal call sequence)",
-    ),
-    (
-        "logStatusFatal",
-        "Messages with status fmi2Fatal (internal errors)",
-    ),
-];
-pub const LOG_ALL: (&str, &str) = ("logAll", "All of the above");
+/// The number of categories ([`Category`]); a model's table
+/// ([`crate::model::ModelInfo::log_categories`]) has one more, the switch of all.
+pub const CATEGORY_COUNT: usize = 5;
+
+/// A model's (name, description) of each category, by `Category as usize`, then the
+/// name that switches them all.
+pub type Categories = [(&'static str, &'static str); CATEGORY_COUNT + 1];
 
 impl Category {
     pub fn for_status(status: fmi2Status) -> Category {
@@ -101,7 +90,8 @@ pub struct Logger {
     sink: Sink,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
-    enabled: [bool; CATEGORIES.len()],
+    categories: &'static Categories,
+    enabled: [bool; CATEGORY_COUNT],
 }
 
 impl Logger {
@@ -109,13 +99,15 @@ impl Logger {
         callback: fmi2CallbackLogger,
         environment: fmi2ComponentEnvironment,
         instance_name: &str,
+        categories: &'static Categories,
         logging_on: bool,
     ) -> Self {
         Logger {
             sink: Sink::Fmi2(callback),
             environment,
             instance_name: c_string(instance_name),
-            enabled: [logging_on; CATEGORIES.len()],
+            categories,
+            enabled: [logging_on; CATEGORY_COUNT],
         }
     }
 
@@ -124,13 +116,15 @@ impl Logger {
         callback: LogMessage,
         environment: fmi2ComponentEnvironment,
         instance_name: &str,
+        categories: &'static Categories,
         logging_on: bool,
     ) -> Self {
         Logger {
             sink: Sink::Fmi3(callback),
             environment,
             instance_name: c_string(instance_name),
-            enabled: [logging_on; CATEGORIES.len()],
+            categories,
+            enabled: [logging_on; CATEGORY_COUNT],
         }
     }
 
@@ -151,7 +145,7 @@ impl Logger {
         if !self.enabled(category) {
             return;
         }
-        let name = CATEGORIES[category as usize].0;
+        let name = self.categories[category as usize].0;
         // SAFETY: callback and environment came from the importer at instantiation.
         unsafe {
             match self.sink {
@@ -177,21 +171,19 @@ impl Logger {
 
     /// Applies `fmi2SetDebugLogging`; unknown names are refused and nothing changes.
     pub fn set_debug_logging(&mut self, on: bool, names: &[&str]) -> Result<(), String> {
-        let mut named = [false; CATEGORIES.len()];
+        let mut named = [false; CATEGORY_COUNT];
         let mut all = names.is_empty();
+        let switches = &self.categories[..CATEGORY_COUNT];
+        let log_all = self.categories[CATEGORY_COUNT].0;
         for name in names {
-            if *name == LOG_ALL.0 {
+            if *name == log_all {
                 all = true;
                 continue;
             }
-            match CATEGORIES.iter().position(|(n, _)| n == name) {
+            match switches.iter().position(|(n, _)| n == name) {
                 Some(i) => named[i] = true,
                 None => {
-                    let known: Vec<&str> = CATEGORIES
-                        .iter()
-                        .map(|(n, _)| *n)
-                        .chain([LOG_ALL.0])
-                        .collect();
+                    let known: Vec<&str> = self.categories.iter().map(|(n, _)| *n).collect();
                     return Err(format!(
                         "unknown log category '{name}' (known: {})",
                         known.join(", ")
@@ -200,7 +192,7 @@ impl Logger {
             }
         }
         self.enabled = if all {
-            [on; CATEGORIES.len()]
+            [on; CATEGORY_COUNT]
         } else if on && self.api() == Api::Fmi2 {
             named
         } else if on {
@@ -268,6 +260,7 @@ pub unsafe fn send3(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::STANDARD_LOG_CATEGORIES;
 
     #[test]
     fn percent_is_escaped() {
@@ -287,8 +280,20 @@ mod tests {
 
     #[test]
     fn switching_named_categories_on_differs_between_the_standards() {
-        let mut two = Logger::new(fixed_args_logger(ignore), std::ptr::null_mut(), "x", true);
-        let mut three = Logger::new_fmi3(None, std::ptr::null_mut(), "x", true);
+        let mut two = Logger::new(
+            fixed_args_logger(ignore),
+            std::ptr::null_mut(),
+            "x",
+            &STANDARD_LOG_CATEGORIES,
+            true,
+        );
+        let mut three = Logger::new_fmi3(
+            None,
+            std::ptr::null_mut(),
+            "x",
+            &STANDARD_LOG_CATEGORIES,
+            true,
+        );
         for l in [&mut two, &mut three] {
             l.set_debug_logging(false, &["logEvents"]).unwrap();
             l.set_debug_logging(true, &["logEvents"]).unwrap();

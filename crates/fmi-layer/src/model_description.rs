@@ -7,49 +7,15 @@
 //! The parts FMI 3.0's model description has in the same form (units with their SI
 //! base units and display units, log categories, the default experiment, the XML
 //! writing) are shared with [`crate::fmi3::model_description`].
+// Without the feature the writer is not built; the parts the other standard shares stay.
+#![cfg_attr(not(feature = "fmi2"), allow(dead_code, unused_imports))]
 
-use super::gear::Gear;
-use super::logging::{CATEGORIES, LOG_ALL};
-use super::model::FmuModel;
+use super::model::{FmuModel, ModelInfo};
 use super::variables::{Causality, Initial, VarType, Variable};
 use serde::Serialize;
 
 /// Fixed so that the file is reproducible (xs:dateTime).
 pub const GENERATION_DATE_AND_TIME: &str = "2026-01-01T00:00:00Z";
-
-/// SI base-unit exponents: kg, m, s, A, K, mol, cd, rad.
-type Exponents = [i32; 8];
-
-/// The units a model's table may use, with their SI base units (a unit outside this list
-/// makes `model_description_xml_of` fail, naming it).
-pub const UNITS: &[(&str, Exponents)] = &[
-    ("m", [0, 1, 0, 0, 0, 0, 0, 0]),
-    ("m/s", [0, 1, -1, 0, 0, 0, 0, 0]),
-    ("rad", [0, 0, 0, 0, 0, 0, 0, 1]),
-    ("rad/s", [0, 0, -1, 0, 0, 0, 0, 1]),
-    ("N", [1, 1, -2, 0, 0, 0, 0, 0]),
-    ("N.m", [1, 2, -2, 0, 0, 0, 0, 0]),
-    ("N.m.s/rad", [1, 2, -1, 0, 0, 0, 0, -1]),
-    ("N.m/rad", [1, 2, -2, 0, 0, 0, 0, -1]),
-    ("N.m/rad2", [1, 2, -2, 0, 0, 0, 0, -2]),
-    ("N.m/rad3", [1, 2, -2, 0, 0, 0, 0, -3]),
-    ("N/m2", [1, -1, -2, 0, 0, 0, 0, 0]),
-    ("kg.m2", [1, 2, 0, 0, 0, 0, 0, 0]),
-    ("1/rad", [0, 0, 0, 0, 0, 0, 0, -1]),
-    ("m/rad", [0, 1, 0, 0, 0, 0, 0, -1]),
-    ("s", [0, 0, 1, 0, 0, 0, 0, 0]),
-    ("kg", [1, 0, 0, 0, 0, 0, 0, 0]),
-    ("m/s2", [0, 1, -2, 0, 0, 0, 0, 0]),
-    ("N/m", [1, 0, -2, 0, 0, 0, 0, 0]),
-    ("N.s/m", [1, 0, -1, 0, 0, 0, 0, 0]),
-    ("N/s", [1, 1, -3, 0, 0, 0, 0, 0]),
-];
-
-/// Display units: (unit, display unit, factor) with display = factor · SI value.
-pub const DISPLAY_UNITS: &[(&str, &str, f64)] = &[
-    ("rad", "deg", 57.29577951308232),
-    ("rad/s", "deg/s", 57.29577951308232),
-];
 
 fn is_zero(v: &i32) -> bool {
     *v == 0
@@ -106,7 +72,7 @@ pub(crate) struct Header {
     #[serde(rename = "@version")]
     version: &'static str,
     #[serde(rename = "@generationTool")]
-    generation_tool: String,
+    generation_tool: &'static str,
     #[serde(rename = "@generationDateAndTime")]
     generation_date_and_time: &'static str,
     #[serde(rename = "@variableNamingConvention")]
@@ -117,8 +83,8 @@ impl Header {
     pub(crate) fn of<M: FmuModel>() -> Self {
         Header {
             description: M::description(),
-            version: env!("CARGO_PKG_VERSION"),
-            generation_tool: format!("nose-gear-shimmy {}", env!("CARGO_PKG_VERSION")),
+            version: M::info().version,
+            generation_tool: M::info().generation_tool,
             generation_date_and_time: GENERATION_DATE_AND_TIME,
             variable_naming_convention: "flat",
         }
@@ -386,6 +352,7 @@ pub(crate) fn dependency_list(
 /// each unit once, with its SI base units and its declared display units; a unit or
 /// display unit that is not declared is an error naming the variable.
 pub(crate) fn unit_definitions<'a>(
+    info: &ModelInfo,
     rows: impl IntoIterator<Item = (&'a str, Option<&'a str>, Option<&'a str>)>,
 ) -> Result<UnitDefinitions, String> {
     let rows: Vec<_> = rows.into_iter().collect();
@@ -395,7 +362,8 @@ pub(crate) fn unit_definitions<'a>(
         if units.iter().any(|x| x.name == u) {
             continue;
         }
-        let (name, e) = UNITS
+        let (name, e) = info
+            .units
             .iter()
             .find(|(n, _)| *n == u)
             .ok_or_else(|| format!("unit '{u}' of '{name}' has no UnitDefinition"))?;
@@ -411,7 +379,8 @@ pub(crate) fn unit_definitions<'a>(
                 cd: e[6],
                 rad: e[7],
             },
-            display_units: DISPLAY_UNITS
+            display_units: info
+                .display_units
                 .iter()
                 .filter(|(base, _, _)| base == name)
                 .map(|(_, d, f)| DisplayUnit {
@@ -423,7 +392,11 @@ pub(crate) fn unit_definitions<'a>(
     }
     for &(name, unit, display) in &rows {
         if let (Some(u), Some(d)) = (unit, display) {
-            if !DISPLAY_UNITS.iter().any(|(b, n, _)| *b == u && *n == d) {
+            if !info
+                .display_units
+                .iter()
+                .any(|(b, n, _)| *b == u && *n == d)
+            {
                 return Err(format!(
                     "display unit '{d}' of '{name}' is not declared for '{u}'"
                 ));
@@ -433,12 +406,12 @@ pub(crate) fn unit_definitions<'a>(
     Ok(UnitDefinitions { units })
 }
 
-/// `<LogCategories>`: the logger's categories and `logAll`.
-pub(crate) fn log_categories() -> LogCategories {
+/// `<LogCategories>`: the model's categories, the one that switches all last.
+pub(crate) fn log_categories(info: &ModelInfo) -> LogCategories {
     LogCategories {
-        categories: CATEGORIES
+        categories: info
+            .log_categories
             .iter()
-            .chain([&LOG_ALL])
             .map(|(n, d)| LogCategory {
                 name: n,
                 description: d,
@@ -472,16 +445,13 @@ pub(crate) fn to_xml(md: &impl Serialize) -> Result<String, String> {
     ))
 }
 
-/// The gear's complete `modelDescription.xml` text.
-pub fn model_description_xml() -> Result<String, String> {
-    model_description_xml_of::<Gear>()
-}
-
-/// The complete `modelDescription.xml` text of model `M`.
+/// The complete FMI 2.0 `modelDescription.xml` text of model `M` (feature `fmi2`).
+#[cfg(feature = "fmi2")]
 pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
     let info = M::info();
     let vars = M::variables();
-    let unit_definitions = unit_definitions(vars.iter().map(|v| (v.name, v.unit, v.display_unit)))?;
+    let unit_definitions =
+        unit_definitions(&info, vars.iter().map(|v| (v.name, v.unit, v.display_unit)))?;
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();
     for (i, v) in vars.iter().enumerate() {
@@ -512,8 +482,8 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
             model_identifier: info.identifier,
             needs_execution_tool: false,
             can_handle_variable_communication_step_size: true,
-            can_interpolate_inputs: true,
-            max_output_derivative_order: u32::from(info.output_derivatives),
+            can_interpolate_inputs: info.capabilities.interpolates_inputs,
+            max_output_derivative_order: u32::from(info.capabilities.output_derivatives),
             can_run_asynchronuously: false,
             can_be_instantiated_only_once_per_process: false,
             can_not_use_memory_management_functions: true,
@@ -522,7 +492,7 @@ pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
             provides_directional_derivative: false,
         },
         unit_definitions,
-        log_categories: log_categories(),
+        log_categories: log_categories(&info),
         default_experiment: DefaultExperiment::of(&info),
         model_variables: ModelVariables {
             variables: vars.iter().map(scalar_variable).collect(),

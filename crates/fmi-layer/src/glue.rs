@@ -284,7 +284,7 @@ unsafe fn instantiate<M: FmuModel>(
             env,
             &logging::c_string(&name),
             fmi2Error,
-            logging::CATEGORIES[logging::Category::StatusError as usize].0,
+            M::info().log_categories[logging::Category::StatusError as usize].0,
             &format!("fmi2Instantiate: {message}"),
         );
         std::ptr::null_mut()
@@ -307,7 +307,13 @@ unsafe fn instantiate<M: FmuModel>(
         }
         None => return fail(&format!("fmuGUID is NULL (expected '{expected}')")),
     }
-    let logger = Logger::new(callback, env, &name, logging_on != fmi2False);
+    let logger = Logger::new(
+        callback,
+        env,
+        &name,
+        M::info().log_categories,
+        logging_on != fmi2False,
+    );
     let resource_dir = match c_str(resource_location) {
         None => None,
         Some(uri) => match resource_path(&uri) {
@@ -1101,7 +1107,8 @@ macro_rules! __fmi_export_each {
 
 /// Exports the 34 FMI 2.0 Co-Simulation functions of `$model` (an
 /// [`FmuModel`](crate::model::FmuModel)) under their C names, from the module it is
-/// invoked in. One per library: the names are the C ABI's.
+/// invoked in. One per library: the names are the C ABI's. (Feature `fmi2`.)
+#[cfg(feature = "fmi2")]
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
@@ -1144,10 +1151,48 @@ crate::fmi2_signatures!(
      library sees them, and how the tests drive a model that is not exported."
 );
 
+/// The names of the 34 FMI 2.0 Co-Simulation functions [`crate::export_fmi2!`] exports.
+pub const FMI2_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gear::Gear;
+    type Model = crate::ode::Ode<crate::example::Oscillator>;
     use std::path::Path;
     use std::sync::Mutex;
 
@@ -1174,9 +1219,9 @@ mod tests {
             componentEnvironment: &log as *const _ as *mut _,
         };
         let name = std::ffi::CString::new("p").unwrap();
-        let guid = std::ffi::CString::new(crate::gear::guid()).unwrap();
+        let guid = std::ffi::CString::new(Model::guid()).unwrap();
         unsafe {
-            let c = fmi2Instantiate::<Gear>(
+            let c = fmi2Instantiate::<Model>(
                 name.as_ptr(),
                 fmi2CoSimulation,
                 guid.as_ptr(),
@@ -1188,20 +1233,20 @@ mod tests {
             assert!(!c.is_null());
             // Logging is off (loggingOn = fmi2False) until switched on.
             assert_eq!(
-                fmi2SetDebugLogging::<Gear>(c, 1, 0, std::ptr::null()),
+                fmi2SetDebugLogging::<Model>(c, 1, 0, std::ptr::null()),
                 fmi2OK
             );
             log.lock().unwrap().clear();
-            let status = guarded::<Gear>(c, "fmi2Test", |_| panic!("boom"));
+            let status = guarded::<Model>(c, "fmi2Test", |_| panic!("boom"));
             assert_eq!(status, fmi2Fatal);
             let msgs = std::mem::take(&mut *log.lock().unwrap());
             assert_eq!(msgs.len(), 1);
             assert_eq!(msgs[0].0, fmi2Fatal);
             assert!(msgs[0].1.contains("internal error: boom"), "{:?}", msgs[0]);
             // Fatal is a sink: only fmi2FreeInstance is allowed.
-            assert_eq!(fmi2Reset::<Gear>(c), fmi2Error);
+            assert_eq!(fmi2Reset::<Model>(c), fmi2Error);
             assert!(log.lock().unwrap()[0].1.contains("illegal call sequence"));
-            fmi2FreeInstance::<Gear>(c);
+            fmi2FreeInstance::<Model>(c);
         }
     }
 

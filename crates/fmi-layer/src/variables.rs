@@ -1,8 +1,8 @@
 //! The variable table's row type and what the FMI layer does with any table: lookup by
 //! value reference, range text, the GUID. A model provides its table through
-//! [`crate::model::FmuModel::variables`]; the gear's is built in [`crate::gear`].
+//! [`crate::model::FmuModel::variables`].
 
-use shimmy_core::params::{describe_codes, CodeName, Range};
+use model_values::{describe_codes, CodeName, Range};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
@@ -117,6 +117,81 @@ pub struct Variable {
 }
 
 impl Variable {
+    /// Real input number `index` (continuous, with a start value and admissible values).
+    pub const fn input(
+        name: &'static str,
+        vr: u32,
+        index: usize,
+        unit: Option<&'static str>,
+        start: f64,
+        range: Range,
+        description: &'static str,
+    ) -> Variable {
+        Variable {
+            name,
+            vr,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: Initial::NotApplicable,
+            var_type: VarType::Real,
+            unit,
+            display_unit: None,
+            start: Some(start),
+            description,
+            codes: &[],
+            range: Some(range),
+            output_dependencies: &[],
+            initial_dependencies: Dependencies::Listed(&[]),
+            binding: Binding::Input(index),
+        }
+    }
+
+    /// Real output number `index` (continuous, calculated), with the inputs it depends
+    /// on directly and what it depends on during initialisation.
+    pub const fn output(
+        name: &'static str,
+        vr: u32,
+        index: usize,
+        unit: Option<&'static str>,
+        description: &'static str,
+        direct: &'static [&'static str],
+        initial: &'static [&'static str],
+    ) -> Variable {
+        let mut v = Variable::input(name, vr, index, unit, 0.0, Range::any(), description);
+        v.causality = Causality::Output;
+        v.initial = Initial::Calculated;
+        v.start = None;
+        v.range = None;
+        v.output_dependencies = direct;
+        v.initial_dependencies = Dependencies::Listed(initial);
+        v.binding = Binding::Output(index);
+        v
+    }
+
+    /// Real parameter number `index`, tunable, starting at `start`.
+    pub const fn parameter(
+        name: &'static str,
+        vr: u32,
+        index: usize,
+        unit: Option<&'static str>,
+        start: f64,
+        range: Range,
+        description: &'static str,
+    ) -> Variable {
+        let mut v = Variable::input(name, vr, index, unit, start, range, description);
+        v.causality = Causality::Parameter;
+        v.variability = Variability::Tunable;
+        v.initial = Initial::Exact;
+        v.binding = Binding::Parameter(index);
+        v
+    }
+
+    /// The same parameter, fixed after initialisation.
+    pub const fn fixed(mut self) -> Variable {
+        self.variability = Variability::Fixed;
+        self
+    }
+
     /// The description as the model description and the documentation show it (with
     /// the meaning of each code of an integer code).
     pub fn full_description(&self) -> String {
