@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="NoseGearShimmy" guid="{2965fb11-11f6-67d6-d281-f322cf724905}" description="Aircraft nose-landing-gear shimmy: torsional gear with Somieski, von Schlippe or Magic Formula tyre" version="0.1.0" generationTool="nose-gear-shimmy 0.1.0" generationDateAndTime="2026-01-01T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="NoseGearShimmy" guid="{eba41faf-74a8-7bc5-670d-7d1f11ede01c}" description="Aircraft nose-landing-gear shimmy: torsional gear with Somieski, von Schlippe or Magic Formula tyre" version="0.1.0" generationTool="nose-gear-shimmy 0.1.0" generationDateAndTime="2026-01-01T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="NoseGearShimmy" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m/s">
@@ -89,6 +89,27 @@
     </ScalarVariable>
     <ScalarVariable name="s" valueReference="10" description="Distance rolled since the start" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="FxAirframe" valueReference="11" description="The gear's force on the airframe at the swivel point, airframe longitudinal axis: -Fy sin(psi)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="FyAirframe" valueReference="12" description="The gear's force on the airframe at the swivel point, airframe lateral axis: Fy cos(psi)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="MzAirframe" valueReference="13" description="The gear's yaw moment on the airframe about the swivel axis: c (psiDot - der(steeringAngle)) + k(psi - steeringAngle) - steeringTorque" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="vLat" valueReference="14" description="Lateral velocity of the swivel point, airframe axes, positive toward the side a positive psi turns the wheel's heading" causality="input" variability="continuous">
+      <Real unit="m/s" min="-1000" max="1000" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="yawRate" valueReference="15" description="Airframe yaw rate, positive in the sense of psi" causality="input" variability="continuous">
+      <Real unit="rad/s" min="-100" max="100" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="steeringAngle" valueReference="16" description="Steering angle commanded at the steering collar, relative to the airframe" causality="input" variability="continuous">
+      <Real unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="steeringTorque" valueReference="17" description="External torque on the gear about the swivel axis (steering actuator, shimmy damper)" causality="input" variability="continuous">
+      <Real unit="N.m" min="-1000000000" max="1000000000" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="tyreModel" valueReference="100" description="Tyre model: 1 = Somieski (nonlinear), 2 = von Schlippe (stretched string with delay), 3 = Magic Formula (Pacejka, smooth)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="3" start="1"/>
@@ -180,17 +201,23 @@
       <Unknown index="9" dependencies="2"/>
       <Unknown index="10" dependencies="1 2"/>
       <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies="2"/>
+      <Unknown index="13" dependencies="2"/>
+      <Unknown index="14" dependencies="17 18"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="3" dependencies="30"/>
-      <Unknown index="4" dependencies="31"/>
-      <Unknown index="5" dependencies="32"/>
-      <Unknown index="6" dependencies="15 32"/>
-      <Unknown index="7" dependencies="2 12 13 14 15 16 19 21 23 30 32 34 35"/>
-      <Unknown index="8" dependencies="2 12 13 14 15 16 20 22 23 30 32 36 37"/>
-      <Unknown index="9" dependencies="2 12 13 14 15 16 19 20 21 22 23 30 32 34 35 36 37"/>
-      <Unknown index="10" dependencies="1 2 14 19 28 29 31"/>
+      <Unknown index="3" dependencies="37"/>
+      <Unknown index="4" dependencies="38"/>
+      <Unknown index="5" dependencies="39"/>
+      <Unknown index="6" dependencies="22 39"/>
+      <Unknown index="7" dependencies="2 19 20 21 22 23 26 28 30 37 39 41 42"/>
+      <Unknown index="8" dependencies="2 19 20 21 22 23 27 29 30 37 39 43 44"/>
+      <Unknown index="9" dependencies="2 19 20 21 22 23 26 27 28 29 30 37 39 41 42 43 44"/>
+      <Unknown index="10" dependencies="1 2 21 26 35 36 38"/>
       <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies="2 19 20 21 22 23 26 28 30 37 39 41 42"/>
+      <Unknown index="13" dependencies="2 19 20 21 22 23 26 28 30 37 39 41 42"/>
+      <Unknown index="14" dependencies="17 18 24 31 32 33 34 37 38"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -6,35 +6,54 @@
 //! a second thread while the next samples are computed (`cargo bench --bench
 //! simulate_output` prints both ratios).
 
+use crate::outputs::OutputId;
 use crate::time_history::{RunError, Sample, COLUMNS};
 use std::io::{self, Write};
 use std::sync::mpsc;
 
 /// `time,psi,psiDot,y,alpha,Fy,Mz` and a newline: the outputs' names.
 pub fn header() -> String {
-    let names: Vec<&str> = COLUMNS.iter().map(|id| id.spec().name).collect();
+    header_of(&COLUMNS)
+}
+
+/// `time` and the names of `columns`, and a newline.
+pub fn header_of(columns: &[OutputId]) -> String {
+    let names: Vec<&str> = columns.iter().map(|id| id.spec().name).collect();
     format!("time,{}\n", names.join(","))
 }
 
 /// Formats rows; keeps its buffers between rows.
-#[derive(Default)]
 pub struct RowWriter {
     number: zmij::Buffer,
     row: Vec<u8>,
+    columns: &'static [OutputId],
+}
+
+impl Default for RowWriter {
+    fn default() -> Self {
+        RowWriter::new()
+    }
 }
 
 impl RowWriter {
+    /// Rows of [`COLUMNS`].
     pub fn new() -> Self {
+        RowWriter::with_columns(&COLUMNS)
+    }
+
+    /// Rows of the time and `columns`.
+    pub fn with_columns(columns: &'static [OutputId]) -> Self {
         RowWriter {
             number: zmij::Buffer::new(),
             row: Vec::with_capacity(256),
+            columns,
         }
     }
 
     pub fn write<W: Write + ?Sized>(&mut self, out: &mut W, s: &Sample) -> io::Result<()> {
         let outputs = s.outputs.in_order();
         self.row.clear();
-        let values = COLUMNS.map(|id| outputs[id as usize]);
+        let values = self.columns.iter().map(|&id| outputs[id as usize]);
         for (i, v) in std::iter::once(s.time).chain(values).enumerate() {
             if i > 0 {
                 self.row.push(b',');
@@ -74,14 +93,27 @@ where
     W: Write + Send + ?Sized,
     F: FnOnce(&mut SampleSink) -> Result<(), RunError>,
 {
+    write_columns_while(out, &COLUMNS, run)
+}
+
+/// As [`write_csv_while`], with the time and `columns`.
+pub fn write_columns_while<W, F>(
+    out: &mut W,
+    columns: &'static [OutputId],
+    run: F,
+) -> Result<(), CsvError>
+where
+    W: Write + Send + ?Sized,
+    F: FnOnce(&mut SampleSink) -> Result<(), RunError>,
+{
     std::thread::scope(|scope| {
         let (batches, received) = mpsc::sync_channel::<Vec<Sample>>(BATCHES_IN_FLIGHT);
         let writer = scope.spawn(move || -> io::Result<()> {
-            let mut rows = RowWriter::new();
+            let mut rows = RowWriter::with_columns(columns);
             let mut first = true;
             for batch in received {
                 if std::mem::take(&mut first) {
-                    out.write_all(header().as_bytes())?;
+                    out.write_all(header_of(columns).as_bytes())?;
                 }
                 for s in &batch {
                     rows.write(out, s)?;

@@ -244,3 +244,53 @@ fn simulate_plots_psi_fy_and_mz_with_the_speed_axis_when_it_ramps() {
     assert!(!bad.exists() && !csv_bad.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--input` couples the gear to an airframe: the CSV gains the airframe loads, and at
+/// t = 0 (ψ = ψ0, ψ̇ = 0) MzAirframe = c (0 − δ̇) + k(ψ0 − δ) − T_s by hand.
+#[test]
+fn coupling_inputs_add_the_airframe_loads_to_the_table() {
+    let (code, out, err) = shimmy(&[
+        "simulate",
+        "--speed",
+        "30",
+        "--duration",
+        "0.01",
+        "--output-interval",
+        "0.005",
+        "--input",
+        "steeringTorque=50",
+        "--input",
+        "steeringAngle=0:0.1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut lines = out.lines();
+    assert_eq!(
+        lines.next(),
+        Some("time,psi,psiDot,y,alpha,Fy,Mz,FxAirframe,FyAirframe,MzAirframe")
+    );
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let p = nose_gear_shimmy::params::Parameters::default();
+    let psi = p.psi0;
+    let stiffness = ((p.b3 * psi + p.b2) * psi + p.b1) * psi + p.b0;
+    let steering_rate = 0.1 / 0.01;
+    let expected = p.c * (0.0 - steering_rate) + stiffness - 50.0;
+    assert!(
+        (first[9] - expected).abs() <= 1e-12 * expected.abs(),
+        "{} against {expected}",
+        first[9]
+    );
+    // Without --input the table is the uncoupled one.
+    let (_, plain, _) = shimmy(&["simulate", "--speed", "30", "--duration", "0.01"]);
+    assert!(plain.starts_with("time,psi,psiDot,y,alpha,Fy,Mz\n"));
+    let (code, _, err) = shimmy(&["simulate", "--speed", "30", "--input", "yaw=1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("unknown input") && err.contains("vLat, yawRate"),
+        "{err}"
+    );
+}

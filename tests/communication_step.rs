@@ -70,6 +70,7 @@ fn ramp_simulation(tyre: TyreKind, tolerance: f64) -> Simulation {
         speed_rate: RAMP,
         load: LOAD,
         load_rate: 0.0,
+        coupling: Default::default(),
     };
     Simulation::new(p, inputs, 0.0).unwrap()
 }

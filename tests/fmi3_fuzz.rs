@@ -193,7 +193,7 @@ impl Driver {
     fn vr(&mut self, t: VarType) -> u32 {
         let table = gear::all();
         match self.rng.below(10) {
-            0 => *self.rng.pick(&[11, 99, 999, 4242, u32::MAX, TIME - 1]),
+            0 => *self.rng.pick(&[18, 99, 999, 4242, u32::MAX, TIME - 1]),
             1 if t == VarType::Real => TIME,
             2 | 3 if t == VarType::Real => *self.rng.pick(&DER),
             _ => {

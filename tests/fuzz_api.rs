@@ -317,20 +317,26 @@ struct Profile {
     /// Whether fmi2SetupExperiment may answer fmi2Warning for tolerance `tol` (the
     /// model brings it into its range and says so).
     tolerance_warns: fn(f64) -> bool,
+    /// The largest |derivative| the model accepts for an input (refused above).
+    max_input_rate: fn(&Variable) -> f64,
 }
 
 const GEAR: Profile = Profile {
-    unknown_vrs: &[11, 99, 98, 1000, u32::MAX, 100 + 64],
-    // V up to 100 m/s, Fz up to 40 kN.
-    input_range: |v| {
-        if v.vr == V {
-            (0.0, 100.0)
-        } else {
-            (0.0, 40_000.0)
-        }
+    unknown_vrs: &[18, 99, 98, 1000, u32::MAX, 100 + 64],
+    // V up to 100 m/s, Fz up to 40 kN;
+    // the coupling inputs within ±1 of their unit (a strong side-slip, yaw or steering).
+    input_range: |v| match v.vr {
+        V => (0.0, 100.0),
+        1 => (0.0, 40_000.0),
+        _ => (-1.0, 1.0),
     },
     // The integrator's range of the parameter 'tolerance'.
     tolerance_warns: |tol| !(1e-14..=1e-2).contains(&tol),
+    // V and Fz take any finite rate; the coupling inputs up to MAX_COUPLING_RATE.
+    max_input_rate: |v| match v.vr {
+        0 | 1 => f64::INFINITY,
+        _ => nose_gear_shimmy::fmi::gear::MAX_COUPLING_RATE,
+    },
 };
 
 const OSCILLATOR: Profile = Profile {
@@ -338,6 +344,7 @@ const OSCILLATOR: Profile = Profile {
     input_range: |_| (-50.0, 50.0),
     // Exact integration: the tolerance is noted, never adjusted.
     tolerance_warns: |_| false,
+    max_input_rate: |_| f64::INFINITY,
 };
 
 fn lookup<M: FmuModel>(vr: u32) -> Option<&'static Variable> {
@@ -1347,11 +1354,15 @@ impl<M: FmuModel> World<M> {
                         } else {
                             Causality::Output
                         };
-                        args_ok &= lookup::<M>(vrs[i])
+                        let variable = lookup::<M>(vrs[i]);
+                        args_ok &= variable
                             .is_some_and(|v| v.causality == want && v.var_type == VarType::Real)
                             && orders[i] == 1;
                         if input {
-                            args_ok &= values[i].is_finite();
+                            args_ok &= values[i].is_finite()
+                                && variable.is_none_or(|v| {
+                                    values[i].abs() <= (self.profile.max_input_rate)(v)
+                                });
                         }
                     }
                     let order_ptr = if null_order { null() } else { orders.as_ptr() };

@@ -2,10 +2,12 @@ use super::{finite, CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::analysis::plot;
 use nose_gear_shimmy::analysis::time_plot::RunFigure;
-use nose_gear_shimmy::csv_output::{write_csv_while, CsvError};
+use nose_gear_shimmy::csv_output::{write_columns_while, CsvError};
+use nose_gear_shimmy::model::{Coupling, Ramp, COUPLING_NAMES};
 use nose_gear_shimmy::params::Parameters;
 use nose_gear_shimmy::time_history::{
-    sample_count, simulate_each, RunError, SpeedProfile, DEFAULT_LOAD,
+    sample_count, simulate_coupled_each, RunError, SpeedProfile, COLUMNS, COUPLED_COLUMNS,
+    DEFAULT_LOAD,
 };
 use std::io::{BufWriter, Write};
 
@@ -42,6 +44,52 @@ pub struct SimulateArgs {
     /// ramps) to this .png or .svg file.
     #[arg(long)]
     plot: Option<std::path::PathBuf>,
+    /// A coupling input to the airframe, constant (NAME=VALUE) or linear over the
+    /// duration (NAME=START:END): vLat (m/s), yawRate (rad/s), steeringAngle (rad),
+    /// steeringTorque (N.m); repeatable. With any, the CSV also has the loads on the
+    /// airframe (FxAirframe, FyAirframe, MzAirframe).
+    #[arg(long = "input", value_name = "NAME=VALUE|NAME=START:END")]
+    inputs: Vec<String>,
+}
+
+/// The coupling inputs of `--input`, each a ramp from t = 0 over `duration`.
+fn parse_coupling(texts: &[String], duration: f64) -> Result<Coupling, CliError> {
+    let mut coupling = Coupling::default();
+    for text in texts {
+        let bad = |why: &str| {
+            CliError::Usage(format!(
+                "--input '{text}': {why} (NAME=VALUE or NAME=START:END, NAME one of {})",
+                COUPLING_NAMES.join(", ")
+            ))
+        };
+        let (name, values) = text.split_once('=').ok_or_else(|| bad("no '='"))?;
+        let index = COUPLING_NAMES
+            .iter()
+            .position(|n| *n == name.trim())
+            .ok_or_else(|| bad("unknown input"))?;
+        let number = |t: &str| -> Result<f64, CliError> {
+            match t.trim().parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(bad("not a finite number")),
+            }
+        };
+        let (start, end) = match values.split_once(':') {
+            Some((a, b)) => (number(a)?, number(b)?),
+            None => (number(values)?, number(values)?),
+        };
+        let rate = if end == start {
+            0.0
+        } else {
+            (end - start) / duration
+        };
+        if !rate.is_finite() {
+            return Err(bad("a ramp needs a duration > 0"));
+        }
+        if let Some(ramp) = coupling.ramp_mut(index) {
+            *ramp = Ramp { value: start, rate };
+        }
+    }
+    Ok(coupling)
 }
 
 fn parse_ramp(text: &str) -> Result<SpeedProfile, CliError> {
@@ -89,6 +137,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             )));
         }
     }
+    let coupling = parse_coupling(&args.inputs, args.duration)?;
     if let Some(path) = &args.plot {
         let ext = path
             .extension()
@@ -123,7 +172,15 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         .plot
         .as_ref()
         .map(|_| RunFigure::new(sample_count(args.duration, args.output_interval)));
-    let written = write_csv(&mut *out, &params, profile, args, figure.as_mut()).and_then(|()| {
+    let written = write_csv(
+        &mut *out,
+        &params,
+        profile,
+        &coupling,
+        args,
+        figure.as_mut(),
+    )
+    .and_then(|()| {
         out.flush()
             .map_err(|e| CliError::Failed(format!("cannot write output: {e}")))
     });
@@ -155,14 +212,20 @@ fn write_csv(
     out: &mut (dyn Write + Send),
     params: &Parameters,
     profile: SpeedProfile,
+    coupling: &Coupling,
     args: &SimulateArgs,
     mut figure: Option<&mut RunFigure>,
 ) -> CliResult {
-    write_csv_while(out, |rows| {
-        simulate_each(
+    let columns: &'static [_] = match args.inputs.is_empty() {
+        true => &COLUMNS,
+        false => &COUPLED_COLUMNS,
+    };
+    write_columns_while(out, columns, |rows| {
+        simulate_coupled_each(
             params,
             profile,
             args.load,
+            coupling,
             args.duration,
             args.output_interval,
             |s| {

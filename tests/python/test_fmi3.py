@@ -89,11 +89,14 @@ def test_variables_are_those_of_fmi2_with_the_same_attributes(fmus):
             if attr in ("min", "max", "start") and a is not None:
                 a, b = float(a), float(b)
             assert a == b, (v.name, attr, a, b)
-    # FMI 3.0's own: the independent variable and one input per input derivative.
-    assert sorted(v3) == ["der(Fz)", "der(V)", "time"]
+    # FMI 3.0's own: the independent variable and one input per input derivative, after
+    # `time` in the inputs' order (V, Fz, then the coupling inputs).
+    inputs = [v.name for v in md2.modelVariables if v.causality == "input"]
+    assert inputs == ["V", "Fz", "vLat", "yawRate", "steeringAngle", "steeringTorque"]
+    assert sorted(v3) == sorted(["time"] + [f"der({n})" for n in inputs])
     assert (v3["time"].valueReference, v3["time"].causality) == (TIME, "independent")
     every = {v.name: v for v in md3.modelVariables}
-    for name, vr, of in [("der(V)", DER_V, "V"), ("der(Fz)", DER_FZ, "Fz")]:
+    for name, vr, of in [(f"der({n})", TIME + 1 + i, n) for i, n in enumerate(inputs)]:
         assert v3[name].valueReference == vr and v3[name].causality == "input"
         d = v3[name].derivative  # FMPy resolves the reference to the variable
         assert getattr(d, "name", d) in (of, every[of].valueReference), (name, d)

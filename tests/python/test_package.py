@@ -125,6 +125,23 @@ def test_simulate_equals_the_cli_to_the_last_bit(shimmy, tmp_path, cli, kwargs):
         assert_same_doubles(got[name], [float(r[i]) for r in rows], f"simulate {name}")
 
 
+def test_simulate_with_coupling_inputs_equals_the_cli_to_the_last_bit(shimmy, tmp_path):
+    out = tmp_path / "coupled.csv"
+    run_cli(shimmy, "simulate", "--speed", "20", "--duration", "0.5", "--input", "vLat=0.3",
+            "--input", "steeringAngle=0:0.05", "--input", "yawRate=0.1", "--csv", str(out))
+    header, rows = parse_csv(out.read_text())
+    got = ngs.simulate(speed=20, duration=0.5,
+                       inputs={"vLat": 0.3, "steeringAngle": (0.0, 0.05), "yawRate": 0.1})
+    assert list(got) == header == ["time", "psi", "psiDot", "y", "alpha", "Fy", "Mz",
+                                   "FxAirframe", "FyAirframe", "MzAirframe"]
+    for i, name in enumerate(header):
+        assert_same_doubles(got[name], [float(r[i]) for r in rows], f"coupled {name}")
+    # The loads on the airframe are the side force turned through psi.
+    np.testing.assert_allclose(got["FyAirframe"], got["Fy"] * np.cos(got["psi"]), rtol=1e-12, atol=1e-9)
+    with pytest.raises(ValueError, match="unknown input 'yaw'"):
+        ngs.simulate(speed=20, duration=0.1, inputs={"yaw": 1.0})
+
+
 def test_simulate_as_a_data_frame():
     import pandas as pd
     arrays = ngs.simulate(speed=30, duration=0.2)

@@ -2,10 +2,18 @@
 //! tyre deflection, closed by a tyre model.
 //!
 //! ```text
-//! I_z ψ̈ = −k(ψ) − c ψ̇ + M_s + M_d,   M_s = M_z − e F_y,   M_d = −(κ/max(V, V_min)) a² c_Fα F_z ψ̇
-//! ẏ₁    = V ψ + (e − a) ψ̇ − (V/σ) y₁
-//! ṡ     = V
+//! I_z (ψ̈ + ṙ) = −k(ψ − δ) − c (ψ̇ − δ̇) + M_s + M_d + T_s,   M_s = M_z − e F_y,
+//! M_d = −(κ/max(V, V_min)) a² c_Fα F_z (ψ̇ + r)
+//! ẏ₁  = V ψ − v_P + (e − a)(ψ̇ + r) − (V/σ) y₁
+//! ṡ   = V
 //! ```
+//!
+//! ψ is the gear's yaw relative to the airframe, which moves with the coupling inputs
+//! ([`Coupling`]): the swivel point's lateral velocity v_P, the yaw rate r, the steering
+//! angle δ and an external torque T_s about the swivel axis. With all of them 0 the
+//! equations are the gear's on an immovable ground, to the bit: the coupling terms are
+//! compiled out of that case ([`gear_rates`]). The gear's translational mass is neglected: its lateral inertia belongs to
+//! the airframe model.
 
 use crate::integrator::State;
 use crate::params::Parameters;
@@ -23,8 +31,96 @@ pub const GEAR_STATES: usize = 3;
 /// Names of the gear's states, in slot order.
 pub const GEAR_STATE_NAMES: [&str; GEAR_STATES] = ["psi", "psiDot", "y"];
 
+/// `x + c` where `c` is often 0: then `x` itself, so that a −0 stays −0 (−0 + 0 is +0)
+/// and a held input keeps its bits.
+#[inline(always)]
+pub fn plus<S: Scalar>(x: S, c: f64) -> S {
+    if c == 0.0 {
+        x
+    } else {
+        x + c
+    }
+}
+
+/// An input's value at a reference time and its rate of change (0: held).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Ramp {
+    pub value: f64,
+    pub rate: f64,
+}
+
+impl Ramp {
+    pub const fn held(value: f64) -> Self {
+        Ramp { value, rate: 0.0 }
+    }
+
+    /// The value `dt` after the reference time.
+    #[inline]
+    pub fn after(&self, dt: f64) -> f64 {
+        plus(self.value, self.rate * dt)
+    }
+}
+
+/// How the airframe moves the gear's attachment, and the steering (MODEL.md, "The gear
+/// on a moving airframe"), each ramped like the speed and load. All 0 by default.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Coupling {
+    /// v_P: lateral velocity of the swivel point, airframe axes, positive toward the
+    /// side a positive ψ turns the wheel's heading (m/s).
+    pub lateral_velocity: Ramp,
+    /// r: the airframe's yaw rate, positive in the sense of ψ (rad/s); its rate is ṙ.
+    pub yaw_rate: Ramp,
+    /// δ: steering angle commanded at the collar, relative to the airframe (rad); its
+    /// rate is δ̇.
+    pub steering_angle: Ramp,
+    /// T_s: external torque on the gear about the swivel axis (N·m).
+    pub steering_torque: Ramp,
+}
+
+/// The coupling inputs' names as users see them (INTERFACE.md), in [`Coupling::ramps`]
+/// order.
+pub const COUPLING_NAMES: [&str; 4] = ["vLat", "yawRate", "steeringAngle", "steeringTorque"];
+
+impl Coupling {
+    /// The four ramps, in [`COUPLING_NAMES`] order.
+    pub fn ramps(&self) -> [Ramp; 4] {
+        [
+            self.lateral_velocity,
+            self.yaw_rate,
+            self.steering_angle,
+            self.steering_torque,
+        ]
+    }
+
+    /// The ramp of input `index` ([`COUPLING_NAMES`] order), to change it.
+    pub fn ramp_mut(&mut self, index: usize) -> Option<&mut Ramp> {
+        match index {
+            0 => Some(&mut self.lateral_velocity),
+            1 => Some(&mut self.yaw_rate),
+            2 => Some(&mut self.steering_angle),
+            3 => Some(&mut self.steering_torque),
+            _ => None,
+        }
+    }
+
+    /// The same functions of time about a reference `dt` later.
+    pub fn rebased(&self, dt: f64) -> Self {
+        let move_by = |r: Ramp| Ramp {
+            value: r.after(dt),
+            rate: r.rate,
+        };
+        Coupling {
+            lateral_velocity: move_by(self.lateral_velocity),
+            yaw_rate: move_by(self.yaw_rate),
+            steering_angle: move_by(self.steering_angle),
+            steering_torque: move_by(self.steering_torque),
+        }
+    }
+}
+
 /// Forward speed and vertical load, each a value at `t_ref` and a rate of change:
 /// held constant, or ramped as an FMU's input derivatives ask. Both are clipped at 0.
+/// The coupling to the airframe is ramped about the same `t_ref` (not clipped).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inputs {
     pub t_ref: f64,
@@ -32,6 +128,7 @@ pub struct Inputs {
     pub speed_rate: f64,
     pub load: f64,
     pub load_rate: f64,
+    pub coupling: Coupling,
 }
 
 impl Inputs {
@@ -42,6 +139,7 @@ impl Inputs {
             speed_rate: 0.0,
             load,
             load_rate: 0.0,
+            coupling: Coupling::default(),
         }
     }
 
@@ -57,11 +155,18 @@ impl Inputs {
     /// value and rate equal to within a few rounding units.
     pub fn continues(&self, other: &Inputs) -> bool {
         let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs());
+        let ramps_close = self
+            .coupling
+            .ramps()
+            .iter()
+            .zip(other.coupling.ramps())
+            .all(|(a, b)| close(a.value, b.value) && close(a.rate, b.rate));
         self.t_ref == other.t_ref
             && close(self.speed, other.speed)
             && close(self.speed_rate, other.speed_rate)
             && close(self.load, other.load)
             && close(self.load_rate, other.load_rate)
+            && ramps_close
     }
 
     /// Re-expresses the ramps about a new reference time (same functions of time).
@@ -72,6 +177,7 @@ impl Inputs {
             speed_rate: self.speed_rate,
             load: self.load_at(t),
             load_rate: self.load_rate,
+            coupling: self.coupling.rebased(t - self.t_ref),
         }
     }
 
@@ -136,14 +242,24 @@ pub struct Drive {
     pub damping_coefficient: f64,
     pub speed_over_sigma: f64,
     pub inverse_inertia: f64,
+    /// Whether any coupling input below is not 0 (else the gear is on fixed ground).
+    pub coupled: bool,
+    /// The coupling inputs at this instant: v_P, r, ṙ, δ, δ̇, T_s.
+    pub lateral_velocity: f64,
+    pub yaw_rate: f64,
+    pub yaw_acceleration: f64,
+    pub steering_angle: f64,
+    pub steering_rate: f64,
+    pub steering_torque: f64,
 }
 
 impl Drive {
     pub fn at(p: &Parameters, inputs: &Inputs, t: f64) -> Self {
-        Drive::steady(p, inputs.speed_at(t), inputs.load_at(t))
+        let steady = Drive::steady(p, inputs.speed_at(t), inputs.load_at(t));
+        steady.coupled(&inputs.coupling, t - inputs.t_ref)
     }
 
-    /// Speed and load held at the given values.
+    /// Speed and load held at the given values, the airframe at rest.
     pub fn steady(p: &Parameters, speed: f64, load: f64) -> Self {
         Drive {
             speed,
@@ -151,7 +267,35 @@ impl Drive {
             damping_coefficient: p.tyre_damping_coefficient(speed, load),
             speed_over_sigma: speed / p.sigma,
             inverse_inertia: 1.0 / p.iz,
+            coupled: false,
+            lateral_velocity: 0.0,
+            yaw_rate: 0.0,
+            yaw_acceleration: 0.0,
+            steering_angle: 0.0,
+            steering_rate: 0.0,
+            steering_torque: 0.0,
         }
+    }
+
+    /// This drive with the coupling inputs `dt` after their reference time.
+    pub fn coupled(mut self, c: &Coupling, dt: f64) -> Self {
+        self.lateral_velocity = c.lateral_velocity.after(dt);
+        self.yaw_rate = c.yaw_rate.after(dt);
+        self.yaw_acceleration = c.yaw_rate.rate;
+        self.steering_angle = c.steering_angle.after(dt);
+        self.steering_rate = c.steering_angle.rate;
+        self.steering_torque = c.steering_torque.after(dt);
+        self.coupled = [
+            self.lateral_velocity,
+            self.yaw_rate,
+            self.yaw_acceleration,
+            self.steering_angle,
+            self.steering_rate,
+            self.steering_torque,
+        ]
+        .iter()
+        .any(|&v| v != 0.0);
+        self
     }
 }
 
@@ -176,9 +320,27 @@ pub fn evaluate_driven(
     drive: &Drive,
     x: &State,
 ) -> Snapshot {
+    match drive.coupled {
+        true => evaluate_as::<true>(p, tyre, regime, drive, x),
+        false => evaluate_as::<false>(p, tyre, regime, drive, x),
+    }
+}
+
+/// [`evaluate_driven`] for a drive known to be coupled or not (`COUPLED`; a drive on
+/// fixed ground may be evaluated as coupled, with the same result up to the sign of
+/// zeros).
+#[inline(always)]
+pub fn evaluate_as<const COUPLED: bool>(
+    p: &Parameters,
+    tyre: &dyn TyreModel,
+    regime: Regime,
+    drive: &Drive,
+    x: &State,
+) -> Snapshot {
     let loads = tyre.loads(p, &contact(x, drive.load), regime);
     let swivel_moment = loads.swivel_moment(p.e);
-    let (rates, damping_moment) = gear_rates(p, drive, &[x[PSI], x[PSI_DOT], x[Y1]], swivel_moment);
+    let gear = [x[PSI], x[PSI_DOT], x[Y1]];
+    let (rates, damping_moment) = rates::<f64, COUPLED>(p, drive, &gear, swivel_moment);
     Snapshot {
         loads,
         swivel_moment,
@@ -198,13 +360,53 @@ pub fn gear_rates<S: Scalar>(
     x: &[S; GEAR_STATES],
     swivel_moment: S,
 ) -> ([S; GEAR_STATES], S) {
+    // On fixed ground the coupling terms are not computed at all, and the result is the
+    // uncoupled equations' to the bit.
+    match drive.coupled {
+        true => rates::<S, true>(p, drive, x, swivel_moment),
+        false => rates::<S, false>(p, drive, x, swivel_moment),
+    }
+}
+
+/// [`gear_rates`] with the coupling terms compiled in (`COUPLED`) or out: the
+/// integrator picks one for a whole step, so that its inner loop has no branch on it.
+#[inline(always)]
+pub fn rates<S: Scalar, const COUPLED: bool>(
+    p: &Parameters,
+    drive: &Drive,
+    x: &[S; GEAR_STATES],
+    swivel_moment: S,
+) -> ([S; GEAR_STATES], S) {
+    let plus = |x: S, c: f64| if COUPLED { x + c } else { x };
+    let minus = |x: S, c: f64| if COUPLED { x - c } else { x };
     let (psi, psi_dot, y1) = (x[PSI], x[PSI_DOT], x[Y1]);
-    let damping_moment = psi_dot * -drive.damping_coefficient;
+    // The wheel's yaw rate over the ground, and the structure's twist and its rate.
+    let wheel_yaw_rate = plus(psi_dot, drive.yaw_rate);
+    let (twist, twist_rate) = (
+        minus(psi, drive.steering_angle),
+        minus(psi_dot, drive.steering_rate),
+    );
+    let damping_moment = wheel_yaw_rate * -drive.damping_coefficient;
     // The tyre's moment is the last to be ready: added last.
-    let psi_ddot = ((damping_moment - p.stiffness(psi) - psi_dot * p.c) + swivel_moment)
-        * drive.inverse_inertia;
-    let y_dot = psi * drive.speed + psi_dot * (p.e - p.a) - y1 * drive.speed_over_sigma;
+    let moments = (damping_moment - p.stiffness(twist) - twist_rate * p.c) + swivel_moment;
+    let psi_ddot = minus(
+        plus(moments, drive.steering_torque) * drive.inverse_inertia,
+        drive.yaw_acceleration,
+    );
+    let y_dot = minus(psi * drive.speed, drive.lateral_velocity) + wheel_yaw_rate * (p.e - p.a)
+        - y1 * drive.speed_over_sigma;
     ([psi_dot, psi_ddot, y_dot], damping_moment)
+}
+
+/// The yaw moment the gear passes to the airframe about the swivel axis,
+/// c (ψ̇ − δ̇) + k(ψ − δ) − T_s: the structure's twist and the steering torque's reaction.
+/// With the tyre unloaded it is −I_z (ψ̈ + ṙ), so that a rigid airframe driven by it
+/// keeps the total yaw momentum.
+pub fn airframe_moment(p: &Parameters, inputs: &Inputs, t: f64, x: &State) -> f64 {
+    let c = &inputs.coupling;
+    let dt = t - inputs.t_ref;
+    let (angle, torque) = (c.steering_angle.after(dt), c.steering_torque.after(dt));
+    (x[PSI_DOT] - c.steering_angle.rate) * p.c + p.stiffness(x[PSI] - angle) - torque
 }
 
 /// The regime of the tyre's load laws at a state.

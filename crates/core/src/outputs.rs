@@ -116,6 +116,23 @@ declare_outputs! {
     distance: Distance = 10, "s", "m", None,
         "Distance rolled since the start",
         feedthrough &[], initial InitialDependencies::Listed(&[]);
+    /// −F_y sin ψ: the side force turned into the airframe's longitudinal axis.
+    fx_airframe: FxAirframe = 11, "FxAirframe", "N", None,
+        "The gear's force on the airframe at the swivel point, airframe longitudinal axis: -Fy sin(psi)",
+        feedthrough &["Fz"],
+        initial InitialDependencies::TyreLoads { side_force: true, aligning_moment: false };
+    /// F_y cos ψ: the side force in the airframe's lateral axis.
+    fy_airframe: FyAirframe = 12, "FyAirframe", "N", None,
+        "The gear's force on the airframe at the swivel point, airframe lateral axis: Fy cos(psi)",
+        feedthrough &["Fz"],
+        initial InitialDependencies::TyreLoads { side_force: true, aligning_moment: false };
+    /// c (ψ̇ − δ̇) + k(ψ − δ) − T_s: what the structure and the steering pass on.
+    mz_airframe: MzAirframe = 13, "MzAirframe", "N.m", None,
+        "The gear's yaw moment on the airframe about the swivel axis: c (psiDot - der(steeringAngle)) + k(psi - steeringAngle) - steeringTorque",
+        feedthrough &["steeringAngle", "steeringTorque"],
+        initial InitialDependencies::Listed(&[
+            "steeringAngle", "steeringTorque", "c", "b0", "b1", "b2", "b3", "psi0", "psiDot0",
+        ]);
 }
 
 // `OutputId as usize` indexes `OUTPUTS` and `Outputs::in_order`.
@@ -158,6 +175,9 @@ mod tests {
             speed: 9.0,
             load: 10.0,
             distance: 11.0,
+            fx_airframe: 12.0,
+            fy_airframe: 13.0,
+            mz_airframe: 14.0,
         };
         let expected = [
             ("psi", o.psi),
@@ -169,6 +189,9 @@ mod tests {
             ("Ms", o.swivel_moment),
             ("Md", o.damping_moment),
             ("s", o.distance),
+            ("FxAirframe", o.fx_airframe),
+            ("FyAirframe", o.fy_airframe),
+            ("MzAirframe", o.mz_airframe),
         ];
         assert_eq!(OUTPUTS.len(), expected.len());
         for (spec, (name, value)) in OUTPUTS.iter().zip(expected) {

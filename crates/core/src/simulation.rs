@@ -11,7 +11,24 @@
 
 use crate::codec::{DecodeError, Reader, Writer};
 use crate::integrator::{self, dense_bounds, DenseOutput, Method, State, StepResult, N};
-use crate::model::{self, Inputs, Snapshot, DISTANCE, PSI, PSI_DOT, Y1};
+/// Runs `$body` with `$f` the simulation's right-hand side, monomorphised for the
+/// coupled or the uncoupled equations: the choice is made once per call, not per
+/// evaluation.
+macro_rules! with_rhs {
+    ($sim:expr, |$f:ident| $body:expr) => {
+        if $sim.coupled() {
+            let $f = &mut $sim.rhs::<true>();
+            $body
+        } else {
+            let $f = &mut $sim.rhs::<false>();
+            $body
+        }
+    };
+}
+
+use crate::model::{
+    self, Coupling, Inputs, Ramp, Snapshot, COUPLING_NAMES, DISTANCE, PSI, PSI_DOT, Y1,
+};
 use crate::params::{Parameters, TyreKind, PARAMETERS};
 use crate::tyre::{new_tyre, Regime, TyreModel};
 use std::fmt;
@@ -319,12 +336,31 @@ impl Simulation {
     /// a jump laid new delay breakpoints each time, whose short steps cost work and,
     /// merged in the memory, accuracy. The importer's value is taken all the same.
     pub fn set_inputs(&mut self, speed: f64, speed_rate: f64, load: f64, load_rate: f64) {
-        let new = Inputs {
+        let coupling = self.inputs.coupling.rebased(self.t - self.inputs.t_ref);
+        self.set_all_inputs(Inputs {
             t_ref: self.t,
             speed,
             speed_rate,
             load,
             load_rate,
+            coupling,
+        });
+    }
+
+    /// Sets the coupling to the airframe from the current time on (values now, and
+    /// rates), as [`Simulation::set_inputs`] sets speed and load.
+    pub fn set_coupling(&mut self, coupling: Coupling) {
+        let mut new = self.inputs.rebased(self.t);
+        new.coupling = coupling;
+        self.set_all_inputs(new);
+    }
+
+    /// Sets every input from the current time on (`new` is referred to it first).
+    pub fn set_all_inputs(&mut self, new: Inputs) {
+        let new = if new.t_ref == self.t {
+            new
+        } else {
+            new.rebased(self.t)
         };
         let continued = self.inputs.rebased(self.t);
         if !new.continues(&continued) {
@@ -360,6 +396,8 @@ impl Simulation {
             t,
             x,
         );
+        // libm's, not the platform's: the same bits on Linux and Windows.
+        let (sin_psi, cos_psi) = libm::sincos(x[PSI]);
         Outputs {
             psi: x[PSI],
             psi_dot: x[PSI_DOT],
@@ -372,6 +410,9 @@ impl Simulation {
             speed: self.inputs.speed_at(t),
             load: self.inputs.load_at(t),
             distance: x[DISTANCE],
+            fx_airframe: -snap.loads.fy * sin_psi,
+            fy_airframe: snap.loads.fy * cos_psi,
+            mz_airframe: model::airframe_moment(&self.params, &self.inputs, t, x),
         }
     }
 
@@ -411,23 +452,50 @@ impl Simulation {
             speed: speed_rate,
             load: load_rate,
             distance: f[DISTANCE],
+            fx_airframe: d(op.fx_airframe, om.fx_airframe),
+            fy_airframe: d(op.fy_airframe, om.fy_airframe),
+            mz_airframe: d(op.mz_airframe, om.mz_airframe),
         }
     }
 
-    fn rhs(&mut self) -> impl FnMut(f64, &State) -> State + '_ {
+    /// Whether the inputs couple the gear to a moving airframe at some instant of the
+    /// current ramps (else the equations are evaluated without the coupling terms).
+    fn coupled(&self) -> bool {
+        self.inputs
+            .coupling
+            .ramps()
+            .iter()
+            .any(|r| r.value != 0.0 || r.rate != 0.0)
+    }
+
+    /// The right-hand side the integrator calls, the coupling terms compiled in or out.
+    fn rhs<const COUPLED: bool>(&mut self) -> impl FnMut(f64, &State) -> State + '_ {
         let p = &self.params;
         let tyre = self.tyre.as_ref();
         let regime = self.regime;
         let inputs = &self.inputs;
         let stats = &mut self.stats;
         let locate_kinks = self.options.locate_kinks;
+        let drive_at = move |t: f64| match COUPLED {
+            true => model::Drive::at(p, inputs, t),
+            false => model::Drive::steady(p, inputs.speed_at(t), inputs.load_at(t)),
+        };
         // Held inputs (no ramp) give the same drive at every stage: work it out once.
-        let held = (inputs.speed_rate == 0.0 && inputs.load_rate == 0.0)
-            .then(|| model::Drive::at(p, inputs, inputs.t_ref));
+        let held = (inputs.speed_rate == 0.0
+            && inputs.load_rate == 0.0
+            && inputs.coupling.ramps().iter().all(|r| r.rate == 0.0))
+        .then(|| drive_at(inputs.t_ref));
         #[inline(always)]
         move |t, x| {
             stats.rhs_evaluations = stats.rhs_evaluations.wrapping_add(1);
-            let drive = held.unwrap_or_else(|| model::Drive::at(p, inputs, t));
+            let ramped;
+            let drive = match &held {
+                Some(drive) => drive,
+                None => {
+                    ramped = drive_at(t);
+                    &ramped
+                }
+            };
             // Without kink location each evaluation takes the branch its own state lies
             // on, as a plain integrator would.
             let regime = if locate_kinks {
@@ -435,7 +503,7 @@ impl Simulation {
             } else {
                 model::regime_at(p, tyre, inputs, t, x)
             };
-            model::evaluate_driven(p, tyre, regime, &drive, x).derivative
+            model::evaluate_as::<COUPLED>(p, tyre, regime, drive, x).derivative
         }
     }
 
@@ -640,17 +708,13 @@ impl Simulation {
             let (t0, x0) = (self.t, self.x);
             let k1 = match self.k1 {
                 Some(k) => k,
-                None => {
-                    let mut f = self.rhs();
-                    f(t0, &x0)
-                }
+                None => with_rhs!(self, |f| f(t0, &x0)),
             };
             self.k1 = Some(k1);
             let method = self.options.method;
-            let result = {
-                let mut f = self.rhs();
-                integrator::step(method, &mut f, t0, &x0, &k1, choice.h)
-            };
+            let result = with_rhs!(self, |f| integrator::step(
+                method, f, t0, &x0, &k1, choice.h
+            ));
             let err = self.error_norm(&result);
             let finite = err.is_finite() && result.x_new.iter().all(|v| v.is_finite());
             let err = if self.options.fixed_step.is_some() && finite {
@@ -668,8 +732,7 @@ impl Simulation {
             let mut flip = advance.landing_on_kink.take();
             let search = flip.is_none() && self.kink_possible(&result, advance.starts_on_kink);
             let dense = if search || advance.records_steps {
-                let mut f = self.rhs();
-                Some(result.dense_output(&mut f))
+                Some(with_rhs!(self, |f| result.dense_output(f)))
             } else {
                 None
             };
@@ -862,6 +925,9 @@ impl Simulation {
         w.u32(self.regime);
         let i = self.inputs;
         w.f64s(&[i.t_ref, i.speed, i.speed_rate, i.load, i.load_rate]);
+        for ramp in i.coupling.ramps() {
+            w.f64s(&[ramp.value, ramp.rate]);
+        }
         w.f64(self.h_next);
         // k1 is a cache of f(t, x). After a failed step it can hold NaN/inf, which
         // read_state (rightly) refuses: write it only when finite, so that every state
@@ -906,12 +972,26 @@ impl Simulation {
         let x: State = r.f64s("state")?;
         let regime = r.u32("regime")?;
         let [t_ref, speed, speed_rate, load, load_rate] = r.f64s("inputs")?;
+        let mut coupling = Coupling::default();
+        for index in 0..COUPLING_NAMES.len() {
+            let [value, rate] = r.f64s(COUPLING_NAMES[index])?;
+            if !(value.is_finite() && rate.is_finite()) {
+                return Err(DecodeError(format!(
+                    "{} is not finite",
+                    COUPLING_NAMES[index]
+                )));
+            }
+            if let Some(ramp) = coupling.ramp_mut(index) {
+                *ramp = Ramp { value, rate };
+            }
+        }
         let inputs = Inputs {
             t_ref,
             speed,
             speed_rate,
             load,
             load_rate,
+            coupling,
         };
         let h_next = r.f64("step size")?;
         let has_k1 = r.bool("derivative flag")?;

@@ -1,6 +1,6 @@
 //! Time histories sampled on a fixed output grid, as `shimmy simulate` writes them.
 
-use crate::model::Inputs;
+use crate::model::{Coupling, Inputs};
 use crate::outputs::OutputId;
 use crate::params::{ParamError, Parameters};
 use crate::simulation::{Outputs, Simulation, StepFailure};
@@ -15,6 +15,29 @@ pub const COLUMNS: [OutputId; 6] = [
     OutputId::Fy,
     OutputId::Mz,
 ];
+
+/// The columns after [`COLUMNS`] when the gear is coupled to an airframe: its loads on
+/// the airframe.
+pub const AIRFRAME_COLUMNS: [OutputId; 3] = [
+    OutputId::FxAirframe,
+    OutputId::FyAirframe,
+    OutputId::MzAirframe,
+];
+
+/// [`COLUMNS`] and then [`AIRFRAME_COLUMNS`].
+pub const COUPLED_COLUMNS: [OutputId; 9] = {
+    let mut all = [OutputId::Psi; 9];
+    let mut i = 0;
+    while i < 9 {
+        all[i] = if i < 6 {
+            COLUMNS[i]
+        } else {
+            AIRFRAME_COLUMNS[i - 6]
+        };
+        i += 1;
+    }
+    all
+};
 
 /// Forward speed over the run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,8 +131,36 @@ pub fn simulate_each(
     load: f64,
     duration: f64,
     interval: f64,
+    sink: impl FnMut(&Sample) -> Result<(), String>,
+) -> Result<(), RunError> {
+    let on_fixed_ground = Coupling::default();
+    simulate_coupled_each(
+        params,
+        speed,
+        load,
+        &on_fixed_ground,
+        duration,
+        interval,
+        sink,
+    )
+}
+
+/// As [`simulate_each`], with the gear on a moving airframe: the coupling inputs start
+/// from their values at t = 0 and change at their rates.
+pub fn simulate_coupled_each(
+    params: &Parameters,
+    speed: SpeedProfile,
+    load: f64,
+    coupling: &Coupling,
+    duration: f64,
+    interval: f64,
     mut sink: impl FnMut(&Sample) -> Result<(), String>,
 ) -> Result<(), RunError> {
+    for (name, ramp) in crate::model::COUPLING_NAMES.iter().zip(coupling.ramps()) {
+        if !(ramp.value.is_finite() && ramp.rate.is_finite()) {
+            return Err(RunError::Invalid(format!("{name} must be finite")));
+        }
+    }
     if !(duration.is_finite() && duration >= 0.0) {
         return Err(RunError::Invalid(format!(
             "duration must be >= 0 s, got {duration}"
@@ -139,6 +190,7 @@ pub fn simulate_each(
         speed_rate: rate,
         load,
         load_rate: 0.0,
+        coupling: *coupling,
     };
     let mut sim = Simulation::new(params.clone(), inputs, 0.0).map_err(RunError::Params)?;
     let n = sample_count(duration, interval) - 1;

@@ -22,7 +22,7 @@ use fmi_layer::variables::{
     self, Binding, Causality, Dependencies, Initial, VarType, Variability, Variable,
 };
 use shimmy_core::codec::{DecodeError, Reader, Writer};
-use shimmy_core::model::Inputs;
+use shimmy_core::model::{Coupling, Inputs, Ramp, COUPLING_NAMES};
 use shimmy_core::outputs::{InitialDependencies, OutputSpec, OUTPUTS};
 use shimmy_core::params::{
     find_param, ParamSpec, ParamType, Parameters, Range, Tunability, TyreKind, PARAMETERS,
@@ -33,12 +33,12 @@ use shimmy_core::simulation::{Simulation, StepFailure};
 /// `modelIdentifier` and `modelName`.
 pub const MODEL_IDENTIFIER: &str = "NoseGearShimmy";
 
-/// The version of the gear's FMU state ([`ModelInfo::state_version`]). 4: the FMI layer's
+/// The version of the gear's FMU state ([`ModelInfo::state_version`]). 5: the FMI layer's
 /// envelope (state-machine state, start and stop time, communication point) and then
-/// the gear's part described at [`Gear::encode`]. Earlier: 3 stored the parameters
+/// the gear's part described at [`Gear::encode`]. Earlier: 4 had no coupling inputs; 3 stored the parameters
 /// twice, before the FMI layer was generic over the model; 2 had no tolerance flag; 1
 /// held 5-coefficient delay segments and no integration method.
-pub const STATE_VERSION: u32 = 4;
+pub const STATE_VERSION: u32 = 5;
 
 /// The units the variable table uses, with their SI base-unit exponents (kg, m, s, A, K,
 /// mol, cd, rad).
@@ -63,6 +63,8 @@ pub const UNITS: &[(&str, Exponents)] = &[
     ("N/m", [1, 0, -2, 0, 0, 0, 0, 0]),
     ("N.s/m", [1, 0, -1, 0, 0, 0, 0, 0]),
     ("N/s", [1, 1, -3, 0, 0, 0, 0, 0]),
+    ("rad/s2", [0, 0, -2, 0, 0, 0, 0, 1]),
+    ("N.m/s", [1, 2, -3, 0, 0, 0, 0, 0]),
 ];
 
 /// Angles and rates are shown in degrees: (unit, display unit, factor).
@@ -71,12 +73,14 @@ pub const DISPLAY_UNITS: &[(&str, &str, f64)] = &[
     ("rad/s", "deg/s", 57.29577951308232),
 ];
 
-/// The units of the inputs' first derivatives (FMI 3.0's `der(V)`, `der(Fz)`).
+/// The units of the inputs' first derivatives (FMI 3.0's `der(V)`, `der(Fz)`, …).
 pub const DERIVATIVE_UNITS: &[(&str, &str)] = &[
     ("m", "m/s"),
     ("m/s", "m/s2"),
     ("rad", "rad/s"),
+    ("rad/s", "rad/s2"),
     ("N", "N/s"),
+    ("N.m", "N.m/s"),
 ];
 
 /// The log categories, by the layer's `Category`, then the one switching all.
@@ -189,9 +193,31 @@ const LOAD_RANGE: Range = Range {
     max_inclusive: true,
 };
 
-/// Input indices (the bindings of V and Fz).
+/// Input indices (the bindings of V and Fz, and of the first coupling input).
 const SPEED: usize = 0;
 const LOAD: usize = 1;
+const COUPLING: usize = 2;
+
+/// The coupling inputs (MODEL.md, "The gear on a moving airframe"): name, value
+/// reference, unit, admissible values, description; binding `COUPLING + i`. The ranges
+/// only keep the equations finite: 1 km/s of side-slip, 100 rad/s of yaw, a half turn
+/// of steering, 1 GN·m of torque are beyond any airframe.
+/// The largest first derivative of a coupling input, in its unit per second: δ̇ and ṙ
+/// enter the yaw equation and δ̇ the airframe moment directly, and with every admissible
+/// parameter this keeps them finite (c·δ̇ ≤ 1e15 N·m); far beyond any steering system.
+pub const MAX_COUPLING_RATE: f64 = 1e6;
+
+#[rustfmt::skip]
+const COUPLING_INPUTS: [(&str, u32, &str, Range, &str); 4] = [
+    (COUPLING_NAMES[0], 14, "m/s", Range::closed(-1e3, 1e3),
+     "Lateral velocity of the swivel point, airframe axes, positive toward the side a positive psi turns the wheel's heading"),
+    (COUPLING_NAMES[1], 15, "rad/s", Range::closed(-100.0, 100.0),
+     "Airframe yaw rate, positive in the sense of psi"),
+    (COUPLING_NAMES[2], 16, "rad", Range::closed(-std::f64::consts::PI, std::f64::consts::PI),
+     "Steering angle commanded at the steering collar, relative to the airframe"),
+    (COUPLING_NAMES[3], 17, "N.m", Range::closed(-1e9, 1e9),
+     "External torque on the gear about the swivel axis (steering actuator, shimmy damper)"),
+];
 
 /// What every tyre's loads depend on at t = start, whichever model: the load, the
 /// model choice, the contact geometry and the initial state.
@@ -307,7 +333,7 @@ fn parameter(index: usize, spec: &'static ParamSpec) -> Variable {
     }
 }
 
-const SIGNAL_COUNT: usize = 2 + OUTPUTS.len();
+const SIGNAL_COUNT: usize = 2 + OUTPUTS.len() + COUPLING_INPUTS.len();
 const VARIABLE_COUNT: usize = SIGNAL_COUNT + PARAMETER_COUNT;
 
 /// Inputs and outputs, in value-reference order.
@@ -335,6 +361,12 @@ const SIGNALS: [Variable; SIGNAL_COUNT] = {
     while i < OUTPUTS.len() {
         table[2 + i] = output(i, &OUTPUTS[i]);
         i += 1;
+    }
+    let mut j = 0;
+    while j < COUPLING_INPUTS.len() {
+        let (name, vr, unit, range, description) = COUPLING_INPUTS[j];
+        table[2 + OUTPUTS.len() + j] = input(name, vr, COUPLING + j, unit, 0.0, range, description);
+        j += 1;
     }
     table
 };
@@ -402,14 +434,16 @@ pub fn guid() -> &'static str {
     std::str::from_utf8(&bytes[..*len]).unwrap_or("")
 }
 
-/// Speed and load as last set (values at the current communication point) and their
-/// time derivatives.
+/// The inputs as last set (values at the current communication point) and their time
+/// derivatives: speed and load (indices 0 and 1), then the coupling to the airframe
+/// (indices 2 to 5, in [`COUPLING_NAMES`] order).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InputValues {
     pub speed: f64,
     pub speed_rate: f64,
     pub load: f64,
     pub load_rate: f64,
+    pub coupling: Coupling,
 }
 
 impl Default for InputValues {
@@ -419,6 +453,7 @@ impl Default for InputValues {
             speed_rate: 0.0,
             load: DEFAULT_LOAD,
             load_rate: 0.0,
+            coupling: Coupling::default(),
         }
     }
 }
@@ -431,35 +466,61 @@ impl InputValues {
             speed_rate: self.speed_rate,
             load: self.load,
             load_rate: self.load_rate,
+            coupling: self.coupling,
+        }
+    }
+
+    fn ramp(&self, index: usize) -> Ramp {
+        match index {
+            SPEED => Ramp {
+                value: self.speed,
+                rate: self.speed_rate,
+            },
+            LOAD => Ramp {
+                value: self.load,
+                rate: self.load_rate,
+            },
+            i => self
+                .coupling
+                .ramps()
+                .get(i - COUPLING)
+                .copied()
+                .unwrap_or(Ramp {
+                    value: f64::NAN,
+                    rate: f64::NAN,
+                }),
+        }
+    }
+
+    fn ramp_mut(&mut self, index: usize) -> Option<(&mut f64, &mut f64)> {
+        match index {
+            SPEED => Some((&mut self.speed, &mut self.speed_rate)),
+            LOAD => Some((&mut self.load, &mut self.load_rate)),
+            i => {
+                let r = self.coupling.ramp_mut(i.checked_sub(COUPLING)?)?;
+                Some((&mut r.value, &mut r.rate))
+            }
         }
     }
 
     fn value(&self, index: usize) -> f64 {
-        if index == LOAD {
-            self.load
-        } else {
-            self.speed
-        }
+        self.ramp(index).value
     }
 
     fn set(&mut self, index: usize, v: f64) {
-        if index == LOAD {
-            self.load = v
-        } else {
-            self.speed = v
+        if let Some((value, _)) = self.ramp_mut(index) {
+            *value = v;
         }
     }
 
     fn set_rate(&mut self, index: usize, v: f64) {
-        if index == LOAD {
-            self.load_rate = v
-        } else {
-            self.speed_rate = v
+        if let Some((_, rate)) = self.ramp_mut(index) {
+            *rate = v;
         }
     }
 
     fn apply_to(&self, sim: &mut Simulation) {
-        sim.set_inputs(self.speed, self.speed_rate, self.load, self.load_rate);
+        sim.set_all_inputs(self.at(sim.time()));
     }
 }
 
@@ -647,6 +708,15 @@ impl FmuModel for Gear {
     ) -> Result<(), String> {
         let mut inputs = self.inputs;
         for (i, d) in derivatives {
+            if let Some((name, _, unit, ..)) =
+                i.checked_sub(COUPLING).and_then(|j| COUPLING_INPUTS.get(j))
+            {
+                if d.abs() > MAX_COUPLING_RATE {
+                    return Err(format!(
+                        "der({name}) = {d} {unit}/s is outside [-{MAX_COUPLING_RATE:e}, {MAX_COUPLING_RATE:e}]; nothing was changed"
+                    ));
+                }
+            }
             inputs.set_rate(i, d);
         }
         if let Phase::Running(sim) = &mut self.phase {
@@ -659,11 +729,7 @@ impl FmuModel for Gear {
     }
 
     fn input_derivative(&self, index: usize) -> Option<f64> {
-        Some(if index == LOAD {
-            self.inputs.load_rate
-        } else {
-            self.inputs.speed_rate
-        })
+        Some(self.inputs.ramp(index).rate)
     }
 
     fn output_derivatives(&self) -> Result<Self::Outputs, String> {
@@ -733,6 +799,7 @@ impl FmuModel for Gear {
                 let i = sim.inputs();
                 self.inputs.speed = i.speed_at(end);
                 self.inputs.load = i.load_at(end);
+                self.inputs.coupling = i.coupling.rebased(end - i.t_ref);
                 Ok(())
             }
             Err(failure) => Err(step_failure(failure, sim.time(), step, budget)),
@@ -745,6 +812,7 @@ impl FmuModel for Gear {
     /// integration method, tyre memory incl. the von Schlippe delay history of
     /// 8-coefficient segments); speed, speed rate, load, load rate (f64); whether the
     /// parameter `tolerance` was set explicitly (u8).
+    /// After the load rate: value and rate (f64) of each coupling input (since version 5).
     fn encode(&self, w: &mut Writer) {
         match &self.phase {
             Phase::Setup(params) => {
@@ -761,6 +829,9 @@ impl FmuModel for Gear {
         }
         let i = self.inputs;
         w.f64s(&[i.speed, i.speed_rate, i.load, i.load_rate]);
+        for ramp in i.coupling.ramps() {
+            w.f64s(&[ramp.value, ramp.rate]);
+        }
         w.bool(self.tolerance_explicit);
     }
 
@@ -785,11 +856,12 @@ impl FmuModel for Gear {
             Phase::Setup(params)
         };
         let [speed, speed_rate, load, load_rate] = r.f64s("inputs").map_err(decode_error)?;
-        let inputs = InputValues {
+        let mut inputs = InputValues {
             speed,
             speed_rate,
             load,
             load_rate,
+            coupling: Coupling::default(),
         };
         let valid = SPEED_RANGE.contains(speed)
             && LOAD_RANGE.contains(load)
@@ -797,6 +869,14 @@ impl FmuModel for Gear {
             && load_rate.is_finite();
         if !valid {
             return Err("inputs are not finite and >= 0, or the load exceeds its maximum".into());
+        }
+        for (j, (name, ..)) in COUPLING_INPUTS.iter().enumerate() {
+            let [value, rate] = r.f64s(name).map_err(decode_error)?;
+            if !(value.is_finite() && rate.is_finite()) {
+                return Err(format!("input '{name}' is not finite"));
+            }
+            inputs.set(COUPLING + j, value);
+            inputs.set_rate(COUPLING + j, rate);
         }
         let tolerance_explicit = r.bool("tolerance flag").map_err(decode_error)?;
         if let Phase::Running(sim) = &phase {
@@ -835,7 +915,7 @@ mod tests {
                 assert_ne!(v.name, w.name);
             }
         }
-        assert!(lookup(11).is_none());
+        assert!(lookup(SIGNAL_COUNT as u32).is_none());
         let past_the_last = PARAMETERS.iter().map(|p| p.value_reference).max().unwrap() + 1;
         assert!(lookup(past_the_last).is_none());
         assert!(lookup(99).is_none());

@@ -29,9 +29,13 @@ use shimmy_analysis::study::{
 };
 use shimmy_analysis::sweep::{speed_grid, sweep, SweepSettings};
 use shimmy_analysis::{check_speed_range, AnalysisError};
+use shimmy_core::model::{Coupling, Ramp, COUPLING_NAMES};
 use shimmy_core::onset::{hopf_points, unstable_roots};
+use shimmy_core::outputs::OutputId;
 use shimmy_core::params::{find_param, ParamError, Parameters, TyreKind};
-use shimmy_core::time_history::{sample_count, simulate_each, RunError, SpeedProfile, COLUMNS};
+use shimmy_core::time_history::{
+    sample_count, simulate_coupled_each, RunError, SpeedProfile, COLUMNS, COUPLED_COLUMNS,
+};
 
 create_exception!(
     _native,
@@ -261,9 +265,44 @@ const SIMULATE_ALIASES: [(&str, &str); 5] = [
     ("--tyre", "tyre"),
 ];
 
+/// The coupling inputs `(name, start, end)`, each linear from t = 0 to `duration`.
+fn coupling_of(inputs: &[(String, f64, f64)], duration: f64) -> PyResult<Coupling> {
+    let aliases = &SIMULATE_ALIASES;
+    let mut coupling = Coupling::default();
+    for (name, start, end) in inputs {
+        let Some(index) = COUPLING_NAMES.iter().position(|n| n == name) else {
+            return Err(usage(
+                format!(
+                    "inputs: unknown input '{name}' (known: {})",
+                    COUPLING_NAMES.join(", ")
+                ),
+                aliases,
+            ));
+        };
+        let rate = if end == start {
+            0.0
+        } else {
+            (end - start) / duration
+        };
+        if !(start.is_finite() && end.is_finite() && rate.is_finite()) {
+            return Err(usage(
+                format!("inputs: '{name}' must be finite, and a ramp needs a duration > 0"),
+                aliases,
+            ));
+        }
+        if let Some(ramp) = coupling.ramp_mut(index) {
+            *ramp = Ramp {
+                value: *start,
+                rate,
+            };
+        }
+    }
+    Ok(coupling)
+}
+
 /// Time history: `{name: bytearray of native-endian doubles}` for time and the outputs.
 #[pyfunction]
-#[pyo3(signature = (tyre, set, speed, speed_ramp, duration, load, psi0_deg, output_interval))]
+#[pyo3(signature = (tyre, set, speed, speed_ramp, duration, load, psi0_deg, output_interval, inputs=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -275,8 +314,14 @@ fn simulate<'py>(
     load: f64,
     psi0_deg: Option<f64>,
     output_interval: f64,
+    inputs: Vec<(String, f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let aliases = &SIMULATE_ALIASES;
+    let coupling = coupling_of(&inputs, duration)?;
+    let columns: &'static [OutputId] = match inputs.is_empty() {
+        true => &COLUMNS,
+        false => &COUPLED_COLUMNS,
+    };
     let mut p = parameters(tyre, &set)?;
     if let Some(deg) = psi0_deg {
         p.set("psi0", finite("psi0_deg", deg)?.to_radians())
@@ -323,14 +368,22 @@ fn simulate<'py>(
         } else {
             0
         };
-        let mut cols: Vec<Vec<f64>> = (0..=COLUMNS.len()).map(|_| Vec::with_capacity(n)).collect();
-        simulate_each(&p, profile, load, duration, output_interval, |s| {
-            cols[0].push(s.time);
-            for (c, id) in cols[1..].iter_mut().zip(COLUMNS) {
-                c.push(id.pick(&s.outputs));
-            }
-            Ok(())
-        })
+        let mut cols: Vec<Vec<f64>> = (0..=columns.len()).map(|_| Vec::with_capacity(n)).collect();
+        simulate_coupled_each(
+            &p,
+            profile,
+            load,
+            &coupling,
+            duration,
+            output_interval,
+            |s| {
+                cols[0].push(s.time);
+                for (c, id) in cols[1..].iter_mut().zip(columns) {
+                    c.push(id.pick(&s.outputs));
+                }
+                Ok(())
+            },
+        )
         .map(|()| cols)
     })?;
     let cols = run.map_err(|e| match e {
@@ -339,7 +392,7 @@ fn simulate<'py>(
         other => usage(other.to_string(), aliases),
     })?;
     let out = PyDict::new(py);
-    let names = std::iter::once("time").chain(COLUMNS.iter().map(|id| id.spec().name));
+    let names = std::iter::once("time").chain(columns.iter().map(|id| id.spec().name));
     for (name, c) in names.zip(cols) {
         // Written straight into the bytearray that NumPy then views without a copy.
         let array = PyByteArray::new_with(py, c.len() * 8, |buf| {

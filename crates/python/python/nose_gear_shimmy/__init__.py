@@ -185,6 +185,7 @@ def simulate(
     output_interval: float = 1e-3,
     tyre: Tyre = "somieski",
     set: Settings = None,
+    inputs: Optional[Mapping[str, Union[float, Tuple[float, float]]]] = None,
     output: Literal["dict", "frame"] = "dict",
 ):
     """Time history of the gear, as ``shimmy simulate``.
@@ -203,12 +204,17 @@ def simulate(
         output_interval: sample spacing (s).
         tyre: tyre model name or ``tyreModel`` code.
         set: parameter values by FMU name (SI units), e.g. ``{"sigma": 0.25}``.
+        inputs: the gear's coupling to an airframe, as ``shimmy simulate --input``: by
+            name (``vLat`` m/s, ``yawRate`` rad/s, ``steeringAngle`` rad,
+            ``steeringTorque`` N m) a constant, or ``(start, end)`` linear over the
+            duration, e.g. ``{"vLat": 0.3, "steeringAngle": (0.0, 0.1)}``.
         output: ``"dict"``: ``{column: numpy.ndarray}``; ``"frame"``: a pandas DataFrame.
 
     Returns:
         The columns ``time`` (s), ``psi`` (rad), ``psiDot`` (rad/s), ``y`` (m),
         ``alpha`` (rad), ``Fy`` (N), ``Mz`` (N m), float64, equal to the command line's
-        CSV numbers bit for bit.
+        CSV numbers bit for bit; with ``inputs``, also ``FxAirframe``, ``FyAirframe``
+        (N) and ``MzAirframe`` (N m), the gear's loads on the airframe.
 
     Raises:
         ValueError: a parameter or option out of its range (the message names it and
@@ -220,6 +226,13 @@ def simulate(
     if speed_ramp is not None:
         v0, v1 = speed_ramp
         ramp = (_num("speed_ramp", v0), _num("speed_ramp", v1))
+    coupling = []
+    for name, value in (inputs or {}).items():
+        if isinstance(value, tuple):
+            start, end = value
+        else:
+            start = end = value
+        coupling.append((str(name), _num(f"inputs[{name!r}]", start), _num(f"inputs[{name!r}]", end)))
     raw = _native.simulate(
         tyre,
         _settings(set),
@@ -229,6 +242,7 @@ def simulate(
         _num("load", load),
         _opt_num("psi0_deg", psi0_deg),
         _num("output_interval", output_interval),
+        coupling,
     )
     columns = {name: np.frombuffer(data, dtype=np.float64) for name, data in raw.items()}
     return _frame(columns) if output == "frame" else columns

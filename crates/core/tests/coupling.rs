@@ -1,0 +1,235 @@
+//! The gear on a moving airframe: the checks the coupling equations must pass, each with
+//! its expected values worked out by hand from
+//!
+//! ```text
+//! I_z (ψ̈ + ṙ) + c (ψ̇ − δ̇) + k(ψ − δ) = M_s + M_d + T_s,  M_d = −(κ/V) a² c_Fα F_z (ψ̇ + r)
+//! ẏ₁ = V ψ − v_P + (e − a)(ψ̇ + r) − (V/σ) y₁
+//! ```
+//!
+//! For the memoryless tyres (Somieski, Magic Formula); von Schlippe's trace on a moving
+//! airframe is not part of these equations.
+
+use shimmy_core::model::{Coupling, Inputs, Ramp, PSI, PSI_DOT, Y1};
+use shimmy_core::params::{Parameters, TyreKind};
+use shimmy_core::simulation::Simulation;
+
+const V: f64 = 30.0;
+const FZ: f64 = 9000.0;
+
+/// Every tyre of the registry but von Schlippe (Somieski and the Magic Formula today).
+fn memoryless() -> Vec<TyreKind> {
+    TyreKind::all()
+        .filter(|&t| t != TyreKind::VON_SCHLIPPE)
+        .collect()
+}
+
+fn coupled(p: Parameters, load: f64, coupling: Coupling) -> Simulation {
+    let mut inputs = Inputs::constant(V, load);
+    inputs.coupling = coupling;
+    Simulation::new(p, inputs, 0.0).unwrap()
+}
+
+/// The gear held at ψ = δ by a structure far stiffer than the tyre: the tyre's moment
+/// (of order 10³ N·m) then twists it by 10⁻⁹ rad.
+fn held(tyre: TyreKind, psi: f64) -> Parameters {
+    Parameters {
+        tyre,
+        psi0: psi,
+        psi_dot0: 0.0,
+        y0: 0.0,
+        b1: 1e12,
+        b2: 0.0,
+        b3: 0.0,
+        c: 1e7,
+        tolerance: 1e-10,
+        ..Parameters::default()
+    }
+}
+
+#[test]
+fn all_coupling_inputs_zero_is_the_gear_on_fixed_ground_to_the_bit() {
+    for tyre in TyreKind::all() {
+        let p = Parameters {
+            tyre,
+            ..Parameters::default()
+        };
+        let mut plain = Simulation::new(p.clone(), Inputs::constant(V, FZ), 0.0).unwrap();
+        let mut zero = coupled(p, FZ, Coupling::default());
+        // Set explicitly mid-run too, as an importer that writes zeros every step does.
+        for k in 1..=200 {
+            let t = k as f64 * 5e-3;
+            zero.set_coupling(Coupling::default());
+            plain.advance_to(t).unwrap();
+            zero.advance_to(t).unwrap();
+            let (a, b) = (plain.outputs().in_order(), zero.outputs().in_order());
+            let bits = |o: [f64; 12]| o.map(f64::to_bits);
+            assert_eq!(bits(a), bits(b), "{tyre:?} at t = {t}");
+        }
+    }
+}
+
+#[test]
+fn side_slip_gives_the_loads_of_a_wheel_yawed_by_minus_v_over_speed() {
+    let side_slip = 0.3; // m/s: a yaw of -0.01 rad at 30 m/s, inside Somieski's linear range
+    for tyre in memoryless() {
+        let slipping = Coupling {
+            lateral_velocity: Ramp::held(side_slip),
+            ..Coupling::default()
+        };
+        let mut a = coupled(held(tyre, 0.0), FZ, slipping);
+        let yaw = -side_slip / V;
+        let steered = Coupling {
+            steering_angle: Ramp::held(yaw),
+            ..Coupling::default()
+        };
+        let mut b = coupled(held(tyre, yaw), FZ, steered);
+        // σ/V = 10 ms: after 0.5 s the deflection has settled to e^-50.
+        a.advance_to(0.5).unwrap();
+        b.advance_to(0.5).unwrap();
+        let (oa, ob) = (a.outputs(), b.outputs());
+        // Steady ẏ₁ = 0 at ψ̇ = 0: y₁ = σ (ψ − v_P/V), the slip angle α = ψ − v_P/V; ψ is
+        // the stiff structure's twist M_s/k, about 2·10⁻¹⁰ rad.
+        let sigma = Parameters::default().sigma;
+        assert!(oa.psi.abs() < 1e-9, "{tyre:?}: psi {}", oa.psi);
+        let steady = sigma * (oa.psi - side_slip / V);
+        assert!(
+            (oa.y - steady).abs() < 1e-9 * steady.abs(),
+            "{tyre:?}: y {} against {steady}",
+            oa.y
+        );
+        for (what, x, y) in [("Fy", oa.fy, ob.fy), ("Mz", oa.mz, ob.mz)] {
+            assert!(
+                (x - y).abs() <= 1e-7 * y.abs(),
+                "{tyre:?} {what}: {x} against {y}"
+            );
+        }
+        if tyre == TyreKind::SOMIESKI {
+            // Linear range: F_y = c_Fα F_z α = 20 · 9000 · (−0.01) = −1800 N.
+            let p = Parameters::default();
+            let expected = p.c_f_alpha * FZ * yaw;
+            assert!((expected + 1800.0).abs() < 1e-9);
+            assert!((oa.fy - expected).abs() < 1e-6 * 1800.0, "Fy {}", oa.fy);
+        }
+    }
+}
+
+#[test]
+fn the_kinematic_turn_leaves_the_tyre_undeflected() {
+    let p0 = Parameters::default();
+    let (side_slip, yaw_rate) = (0.4, 0.2);
+    // ψ = (v_P − (e − a) r)/V makes ẏ₁ = 0 at y₁ = 0; the tyre damping moment of the turn,
+    // M_d = −(κ/V) a² c_Fα F_z r, is balanced by T_s, so the gear stays at ψ = δ.
+    let psi = (side_slip - (p0.e - p0.a) * yaw_rate) / V;
+    let torque = p0.kappa / V * p0.a * p0.a * p0.c_f_alpha * FZ * yaw_rate;
+    assert!((torque - 1.8).abs() < 1e-12, "T_s = {torque}");
+    for tyre in memoryless() {
+        let p = Parameters {
+            tyre,
+            psi0: psi,
+            psi_dot0: 0.0,
+            y0: 0.0,
+            ..Parameters::default()
+        };
+        let turn = Coupling {
+            lateral_velocity: Ramp::held(side_slip),
+            yaw_rate: Ramp::held(yaw_rate),
+            steering_angle: Ramp::held(psi),
+            steering_torque: Ramp::held(torque),
+        };
+        let mut sim = coupled(p, FZ, turn);
+        for k in 1..=100 {
+            sim.advance_to(k as f64 * 0.02).unwrap();
+            let x = sim.state();
+            assert!(x[Y1].abs() < 1e-12, "{tyre:?}: y1 = {:e}", x[Y1]);
+            assert!(
+                (x[PSI] - psi).abs() < 1e-12,
+                "{tyre:?}: psi - delta = {:e}",
+                x[PSI] - psi
+            );
+            assert!(
+                x[PSI_DOT].abs() < 1e-10,
+                "{tyre:?}: psiDot = {:e}",
+                x[PSI_DOT]
+            );
+            assert!(
+                sim.outputs().fy.abs() < 1e-6,
+                "{tyre:?}: Fy = {}",
+                sim.outputs().fy
+            );
+        }
+    }
+}
+
+/// With the tyre unloaded the gear's only links are the structure and the steering
+/// torque, whose reactions the airframe receives as `MzAirframe`: for a rigid airframe
+/// of yaw inertia I_A driven by it (I_A ṙ = MzAirframe) the total yaw momentum
+/// H = I_A r + I_z (ψ̇ + r) has dH/dt = MzAirframe + I_z (ψ̈ + ṙ), which the equations
+/// make 0 whatever δ, δ̇, T_s, r and ṙ are. Checked at random states and inputs.
+#[test]
+fn internal_torques_cancel_with_the_tyre_unloaded() {
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = |lo: f64, hi: f64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        lo + (hi - lo) * (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for tyre in memoryless() {
+        for _ in 0..200 {
+            let p = Parameters {
+                tyre,
+                psi0: uniform(-0.3, 0.3),
+                psi_dot0: uniform(-5.0, 5.0),
+                y0: uniform(-0.05, 0.05),
+                ..Parameters::default()
+            };
+            let coupling = Coupling {
+                lateral_velocity: Ramp {
+                    value: uniform(-2.0, 2.0),
+                    rate: uniform(-1.0, 1.0),
+                },
+                yaw_rate: Ramp {
+                    value: uniform(-1.0, 1.0),
+                    rate: uniform(-3.0, 3.0),
+                },
+                steering_angle: Ramp {
+                    value: uniform(-0.5, 0.5),
+                    rate: uniform(-2.0, 2.0),
+                },
+                steering_torque: Ramp {
+                    value: uniform(-500.0, 500.0),
+                    rate: uniform(-50.0, 50.0),
+                },
+            };
+            let sim = coupled(p.clone(), 0.0, coupling);
+            let psi_ddot = sim.snapshot().derivative[PSI_DOT];
+            let moment = sim.outputs().mz_airframe;
+            let momentum_rate = moment + p.iz * (psi_ddot + coupling.yaw_rate.rate);
+            let scale = moment.abs() + p.iz * psi_ddot.abs();
+            assert!(
+                momentum_rate.abs() <= 1e-13 * scale,
+                "{tyre:?}: dH/dt = {momentum_rate:e} against {scale:e}"
+            );
+        }
+    }
+}
+
+/// The airframe loads are the side force turned through ψ: at a yaw of 90° it all acts
+/// along the airframe's longitudinal axis, backwards for a positive side force.
+#[test]
+fn the_airframe_forces_are_the_side_force_turned_through_psi() {
+    for psi in [0.0, 0.2, -0.7, std::f64::consts::FRAC_PI_2] {
+        let p = Parameters {
+            psi0: psi,
+            y0: 0.01,
+            ..Parameters::default()
+        };
+        let o = Simulation::new(p, Inputs::constant(V, FZ), 0.0)
+            .unwrap()
+            .outputs();
+        assert!((o.fx_airframe + o.fy * psi.sin()).abs() <= 1e-12 * o.fy.abs());
+        assert!((o.fy_airframe - o.fy * psi.cos()).abs() <= 1e-12 * o.fy.abs());
+        let (fx, fy) = (o.fx_airframe, o.fy_airframe);
+        assert!(((fx * fx + fy * fy).sqrt() - o.fy.abs()).abs() <= 1e-12 * o.fy.abs());
+    }
+}
