@@ -68,6 +68,7 @@ fn multi_platform_fmu_has_the_standard_layout() {
     names.sort();
     let mut expected = vec![
         "binaries/linux64/NoseGearShimmy.so",
+        "documentation/gear_from_above.svg",
         "documentation/index.html",
         "modelDescription.xml",
     ];

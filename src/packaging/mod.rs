@@ -181,6 +181,13 @@ pub fn write_fmu3(
     write_archive(Standard::Fmi3, out, binaries)
 }
 
+/// The figure of the signs (docs/figures/gear_from_above.svg), in each archive's
+/// documentation beside the page that shows it.
+pub const SIGN_FIGURE: (&str, &[u8]) = (
+    "documentation/gear_from_above.svg",
+    include_bytes!("../../docs/figures/gear_from_above.svg"),
+);
+
 fn write_archive(
     standard: Standard,
     out: &Path,
@@ -215,7 +222,18 @@ fn write_archive(
             "documentation/index.html".into(),
             documentation_html_for(standard, &infos).into_bytes(),
         ),
+        (SIGN_FIGURE.0.into(), SIGN_FIGURE.1.to_vec()),
     ];
+    if standard == Standard::Fmi3 {
+        let terminals = shimmy_fmu::gear::terminals_and_icons_xml()
+            .map_err(PackagingError::ModelDescription)?;
+        if let Some(xml) = terminals {
+            entries.push((
+                "terminalsAndIcons/terminalsAndIcons.xml".into(),
+                xml.into_bytes(),
+            ));
+        }
+    }
     entries.extend(libraries);
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io_error("create", dir))?;
@@ -440,11 +458,19 @@ pub fn documentation_html_for(standard: Standard, platforms: &[LibraryInfo]) -> 
 
 <h2>Model</h2>
 <pre>
-I_z psi'' + c psi' + k(psi) = M_s + M_d,    k(psi) = b3 psi^3 + b2 psi^2 + b1 psi + b0
-M_d = -(kappa / max(V, vMin)) a^2 cFalpha Fz psi'
-y1' = V psi + (e - a) psi' - (V / sigma) y1,    alpha = y1 / sigma,    s' = V
+I_z (psi'' + r') + c (psi' - delta') + k(psi - delta) = M_s + M_d + T_s,    k(x) = b3 x^3 + b2 x^2 + b1 x + b0
+M_d = -(kappa / max(V, vMin)) a^2 cFalpha Fz (psi' + r)
+y1' = V psi - vLat + (e - a)(psi' + r) - (V / sigma) y1,    alpha = y1 / sigma,    s' = V
 M_s = M_z - e F_y
+FxAirframe = -Fy sin(psi),  FyAirframe = Fy cos(psi),  MzAirframe = c (psi' - delta') + k(psi - delta) - T_s
 </pre>
+<p><b>On a moving airframe.</b> psi is the gear's yaw relative to the airframe; <code>vLat</code> (v_P), <code>yawRate</code>
+(r), <code>steeringAngle</code> (delta) and <code>steeringTorque</code> (T_s) are 0 by default, and then the equations
+are those of a gear on fixed ground, to the bit. r' and delta' are the inputs' derivatives (held inputs: 0). The gear's
+translational mass is neglected: its lateral inertia belongs to the airframe model, which receives
+<code>FxAirframe</code>, <code>FyAirframe</code> and <code>MzAirframe</code> at the swivel point, in airframe axes.
+Every sign, seen from above:</p>
+<p><img src="{figure}" alt="The gear seen from above with the positive sense of psi, y1, V, vLat, yawRate, steeringAngle, steeringTorque and the airframe loads" width="820"/></p>
 {tyres}
 <p>The integrator is an adaptive Dormand&ndash;Prince 8(5,3) with relative tolerance <code>tolerance</code>, relative
 to the size of the state however small it is (a disturbance decaying below onset keeps its relative accuracy, so the
@@ -532,6 +558,7 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
             Standard::Fmi2 => String::new(),
             Standard::Fmi3 => fmi3_html(),
         },
+        figure = SIGN_FIGURE.0.trim_start_matches("documentation/"),
         budget_min = shimmy_fmu::gear::DOSTEP_MIN_EVALUATIONS,
         budget_rate = shimmy_fmu::gear::DOSTEP_EVALUATIONS_PER_SECOND,
         outs = outputs

@@ -146,3 +146,46 @@ def test_a_steering_ramp_is_followed_and_both_standards_agree_to_the_bit(fmu):
     # The gear follows the steering, held back by the tyre: after 1 s at 0.1 rad/s it
     # has turned, the same way, by less than the collar.
     assert 0.0 < two[-1, 0] < 0.1
+
+
+def test_the_fmi3_archive_groups_the_attachment_as_one_terminal(fmu):
+    """terminalsAndIcons/terminalsAndIcons.xml: valid against the FMI 3.0 schema FMPy
+    ships, read by fmutool's terminal reader, and its members are the model's variables
+    of the attachment; the archive still validates in FMPy."""
+    import os
+    from lxml import etree
+    from fmu_manipulation_toolbox.terminals import Terminals
+    path = fmu3_path()
+    with zipfile.ZipFile(path) as z:
+        text = z.read("terminalsAndIcons/terminalsAndIcons.xml")
+    schema_dir = os.path.join(os.path.dirname(fmpy.__file__), "schema", "fmi3")
+    schema = etree.XMLSchema(etree.parse(os.path.join(schema_dir, "fmi3TerminalsAndIcons.xsd")))
+    document = etree.fromstring(text)
+    assert schema.validate(document), schema.error_log
+    unzipped = fmpy.extract(path)
+    terminals = Terminals(unzipped)
+    assert [t.name for t in terminals] == ["airframe"]
+    airframe = terminals["airframe"]
+    assert airframe.matching == "bus"
+    assert list(airframe.members) == ["V", "Fz", *COUPLING, *AIRFRAME]
+    assert all(member == variable for member, variable in airframe.members.items())
+    causality = {v.name: v.causality for v in fmpy.read_model_description(path).modelVariables}
+    assert [causality[m] for m in airframe.members] == ["input"] * 6 + ["output"] * 3
+    assert fmpy.validation.validate_fmu(path) == []
+    # The FMI 2.0 archive has no such file (FMI 2.0 has no terminals).
+    with zipfile.ZipFile(fmu) as z:
+        assert not any(n.startswith("terminalsAndIcons/") for n in z.namelist())
+
+
+def test_both_archives_carry_the_figure_of_the_signs(fmu):
+    """documentation/gear_from_above.svg: the page shows it, and it names every quantity
+    whose sign an engineer wiring the gear to an airframe must get right."""
+    for path in (fmu, fmu3_path()):
+        with zipfile.ZipFile(path) as z:
+            svg = z.read("documentation/gear_from_above.svg").decode()
+            page = z.read("documentation/index.html").decode()
+        assert '<img src="gear_from_above.svg"' in page
+        root = ET.fromstring(svg)
+        texts = " ".join(t.text or "" for t in root.iter("{http://www.w3.org/2000/svg}text"))
+        for name in ["ψ", "y₁", "V", *COUPLING, *AIRFRAME, "Fy"]:
+            assert name in texts, (path, name)

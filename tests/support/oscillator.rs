@@ -229,6 +229,7 @@ impl FmuModel for Oscillator {
             display_units: gear::DISPLAY_UNITS,
             derivative_units: gear::DERIVATIVE_UNITS,
             log_categories: &gear::LOG_CATEGORIES,
+            terminals: &[],
         }
     }
 

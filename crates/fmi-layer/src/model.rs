@@ -46,6 +46,23 @@ pub struct ModelInfo {
     /// `<LogCategories>`: (name, description) of the category of each
     /// [`Category`](crate::logging::Category), in its order; the last switches all.
     pub log_categories: &'static [(&'static str, &'static str); 6],
+    /// FMI 3.0 terminals: groups of variables a tool connects as one connector
+    /// (`terminalsAndIcons/terminalsAndIcons.xml`; none: no such file).
+    pub terminals: &'static [Terminal],
+}
+
+/// One FMI 3.0 terminal of signals, its members named as their variables.
+#[derive(Debug, Clone, Copy)]
+pub struct Terminal {
+    pub name: &'static str,
+    /// `bus` (members matched by name, not all need connecting), `plug` (all must be)
+    /// or `sequence` (matched by order).
+    pub matching_rule: &'static str,
+    /// A tool's name for the kind of connector (optional in the standard).
+    pub kind: Option<&'static str>,
+    pub description: &'static str,
+    /// The variables, by name.
+    pub members: &'static [&'static str],
 }
 
 impl ModelInfo {
@@ -73,6 +90,7 @@ impl ModelInfo {
             display_units: &[],
             derivative_units: &[],
             log_categories: &STANDARD_LOG_CATEGORIES,
+            terminals: &[],
         }
     }
 }

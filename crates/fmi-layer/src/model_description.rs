@@ -433,9 +433,14 @@ impl DefaultExperiment {
 
 /// The XML text of a model description (declaration, two-space indentation).
 pub(crate) fn to_xml(md: &impl Serialize) -> Result<String, String> {
+    to_xml_named(md, "fmiModelDescription")
+}
+
+/// An XML file whose root element is `root`.
+pub(crate) fn to_xml_named(md: &impl Serialize, root: &str) -> Result<String, String> {
     let mut body = String::new();
     // Named here: a document with flattened attributes serializes as a map.
-    let mut ser = quick_xml::se::Serializer::with_root(&mut body, Some("fmiModelDescription"))
+    let mut ser = quick_xml::se::Serializer::with_root(&mut body, Some(root))
         .map_err(|e| format!("XML serialisation failed: {e}"))?;
     ser.indent(' ', 2);
     md.serialize(ser)

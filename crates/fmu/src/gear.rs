@@ -17,7 +17,7 @@
 //! what it asks for, and one that sets a ramp once gets that ramp.
 
 use fmi_layer::logging::Categories;
-use fmi_layer::model::{Capabilities, Exponents, FmuModel, ModelInfo, Notes, StepFailed};
+use fmi_layer::model::{Capabilities, Exponents, FmuModel, ModelInfo, Notes, StepFailed, Terminal};
 use fmi_layer::variables::{
     self, Binding, Causality, Dependencies, Initial, VarType, Variability, Variable,
 };
@@ -101,6 +101,33 @@ pub const LOG_CATEGORIES: Categories = [
     ),
     ("logAll", "All of the above"),
 ];
+
+/// The gear's attachment to the airframe as one FMI 3.0 terminal: what the airframe
+/// gives the gear (V, Fz and the coupling inputs) and the loads it gets back. Matched as
+/// a bus, by member name: an airframe's terminal with the same names, causalities
+/// reversed, connects in one step.
+pub const TERMINALS: [Terminal; 1] = [Terminal {
+    name: "airframe",
+    matching_rule: "bus",
+    kind: None,
+    description: "The gear's attachment to the airframe: its motion and the steering in, the loads at the swivel point out",
+    members: &[
+        "V",
+        "Fz",
+        COUPLING_NAMES[0],
+        COUPLING_NAMES[1],
+        COUPLING_NAMES[2],
+        COUPLING_NAMES[3],
+        "FxAirframe",
+        "FyAirframe",
+        "MzAirframe",
+    ],
+}];
+
+/// The gear's FMI 3.0 `terminalsAndIcons/terminalsAndIcons.xml`.
+pub fn terminals_and_icons_xml() -> Result<Option<String>, String> {
+    fmi_layer::fmi3::terminals::terminals_and_icons_xml_of::<Gear>()
+}
 
 /// The gear's FMI 2.0 `modelDescription.xml`.
 pub fn model_description_xml() -> Result<String, String> {
@@ -594,6 +621,7 @@ impl FmuModel for Gear {
             display_units: DISPLAY_UNITS,
             derivative_units: DERIVATIVE_UNITS,
             log_categories: &LOG_CATEGORIES,
+            terminals: &TERMINALS,
         }
     }
 

@@ -16,6 +16,7 @@
 //!   what the model description declares and what `fmi3GetVariableDependencies`
 //!   answers.
 //! - [`model_description`]: the FMI 3.0 `modelDescription.xml`.
+//! - [`terminals`]: `terminalsAndIcons/terminalsAndIcons.xml`, the model's terminals.
 //!
 //! The differences kept per standard elsewhere: the state-machine table
 //! ([`crate::state_machine::Api`]), the FMU-state tag ([`crate::fmu_state::FMI3_TAG`]),
@@ -27,4 +28,5 @@ pub mod dependencies;
 pub mod glue;
 pub mod instance;
 pub mod model_description;
+pub mod terminals;
 pub mod types;
