@@ -7,6 +7,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 
 import fmpy
+import fmpy.validation
 import numpy as np
 import pytest
 

@@ -46,6 +46,13 @@ pub trait Scalar:
         })
     }
 
+    fn cos(self) -> Self {
+        self.apply(libm::cos, |x| {
+            let (s, c) = (libm::sin(x), libm::cos(x));
+            [-s, -c, s]
+        })
+    }
+
     fn atan(self) -> Self {
         self.apply(libm::atan, |z| {
             let q = 1.0 / (1.0 + z * z);

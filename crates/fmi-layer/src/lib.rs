@@ -16,6 +16,7 @@
 //! - [`types`]: the C types of `fmi2TypesPlatform.h` / `fmi2FunctionTypes.h`, and the
 //!   one [`types::Status`] both standards return.
 //! - [`model`]: the trait a model implements, and what it declares.
+//! - `package` (feature `package`): a model's `.fmu` archive.
 //! - [`ode`]: an explicit ODE model's equations as such a model (RK4 steps, values and
 //!   saved state kept by the layer).
 //! - [`variables`]: the variable table's rows; lookup, range text and GUID of any table.
@@ -46,6 +47,8 @@ pub mod logging;
 pub mod model;
 pub mod model_description;
 pub mod ode;
+#[cfg(all(feature = "package", feature = "fmi2", feature = "fmi3"))]
+pub mod package;
 pub mod state_machine;
 pub mod types;
 pub mod variables;

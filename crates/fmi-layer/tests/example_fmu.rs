@@ -10,11 +10,11 @@
 mod oscillator;
 
 use fmi_layer::ode::Ode;
+use fmi_layer::package::{write_fmu, Standard};
 use fmi_layer::types::*;
 use oscillator::Oscillator;
 use std::ffi::{c_void, CString};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// `<target>/<profile>`: the test binary is `<target>/<profile>/deps/example_fmu-…`.
 fn profile_dir() -> PathBuf {
@@ -31,24 +31,6 @@ fn built_library() -> PathBuf {
     let path = profile_dir().join("examples").join(name);
     assert!(path.exists(), "{} not built", path.display());
     path
-}
-
-/// The platform folder of each standard for this machine (Linux x86_64 here).
-const PLATFORMS: [&str; 2] = ["linux64", "x86_64-linux"];
-
-fn package(xml: &str, platform: &str, library: &Path, out: &Path) {
-    let mut zip = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
-    let options = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated);
-    zip.start_file("modelDescription.xml", options).unwrap();
-    zip.write_all(xml.as_bytes()).unwrap();
-    let binary = format!(
-        "binaries/{platform}/Oscillator{}",
-        std::env::consts::DLL_SUFFIX
-    );
-    zip.start_file(binary, options).unwrap();
-    zip.write_all(&std::fs::read(library).unwrap()).unwrap();
-    zip.finish().unwrap();
 }
 
 /// The exact displacement of `m x'' + c x' + k x = 0` from (x0, v0), underdamped.
@@ -77,15 +59,14 @@ fn the_example_is_packaged_and_runs_from_its_archive() {
     std::fs::create_dir_all(&out).unwrap();
     let library = built_library();
     let xml2 = fmi_layer::model_description::model_description_xml_of::<Ode<Oscillator>>().unwrap();
-    let xml3 =
-        fmi_layer::fmi3::model_description::model_description_xml_of::<Ode<Oscillator>>().unwrap();
-    package(&xml2, PLATFORMS[0], &library, &out.join("Oscillator.fmu"));
-    package(
-        &xml3,
-        PLATFORMS[1],
-        &library,
-        &out.join("Oscillator-fmi3.fmu"),
-    );
+    let bytes = std::fs::read(&library).unwrap();
+    let libraries = [("linux64", bytes.as_slice())];
+    for (standard, name) in [
+        (Standard::Fmi2, "Oscillator.fmu"),
+        (Standard::Fmi3, "Oscillator-fmi3.fmu"),
+    ] {
+        write_fmu::<Ode<Oscillator>>(&out.join(name), standard, &libraries, &[]).unwrap();
+    }
 
     // The packaged library, as an importer extracts and loads it.
     let mut archive =

@@ -1,0 +1,94 @@
+"""The example aircraft FMU (crates/aircraft-fmu, the FMI layer's third model): valid,
+running alone in FMPy in both standards, and coupled to the nose gear FMU through the
+connections its `airframe` terminal names. The archives are written by
+`cargo test --release -p shimmy-aircraft-fmu` (stage 1 of the test command)."""
+import os
+import subprocess
+
+import fmpy
+import fmpy.validation
+import numpy as np
+import pytest
+
+from conftest import ROOT, fmu3_path
+from test_fmutool import check
+
+TARGET = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
+AIRCRAFT = {v: os.path.join(TARGET, "aircraft-fmu", name)
+            for v, name in [("2.0", "TaxiingAircraft.fmu"), ("3.0", "TaxiingAircraft-fmi3.fmu")]}
+
+
+@pytest.fixture(scope="module")
+def aircraft():
+    if not all(os.path.isfile(p) for p in AIRCRAFT.values()):
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "shimmy-aircraft-fmu"],
+                       cwd=ROOT, check=True, timeout=1200)
+        subprocess.run(["cargo", "test", "--release", "-q", "-p", "shimmy-aircraft-fmu",
+                        "--test", "package"], cwd=ROOT, check=True, timeout=1200)
+    return AIRCRAFT
+
+
+@pytest.mark.parametrize("version", ["2.0", "3.0"])
+def test_the_aircraft_fmu_validates_and_passes_fmutool(aircraft, version):
+    assert fmpy.validation.validate_fmu(aircraft[version]) == []
+    status, records = check(aircraft[version])
+    assert status == 0, records
+    assert [r for r in records if r[0] != "INFO"] == []
+
+
+def test_a_side_slip_decays_alike_in_both_standards(aircraft):
+    runs = [fmpy.simulate_fmu(aircraft[v], stop_time=10.0, output_interval=0.01,
+                              start_values={"taxiSpeed": 20.0, "lateralVelocity0": 0.5},
+                              output=["lateralVelocity", "yawRate", "Fz", "V"])
+            for v in ("2.0", "3.0")]
+    two, three = runs
+    for name in ("lateralVelocity", "yawRate"):
+        assert two[name].tobytes() == three[name].tobytes(), name
+    # The main tyres behind the CG weathercock the aircraft into its path.
+    assert abs(two["lateralVelocity"][-1]) < 1e-3 * 0.5
+    # The static nose-wheel load: 6000 kg g 0.765 m / 5 m.
+    assert two["Fz"][0] == pytest.approx(6000 * 9.80665 * 0.765 / 5.0, rel=1e-12)
+    assert np.all(two["V"] == 20.0)
+
+
+def slave(path, name):
+    md = fmpy.read_model_description(path)
+    from fmpy.fmi2 import FMU2Slave
+    s = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(path),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    return s, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def test_steering_left_turns_the_aircraft_left_through_the_gear(aircraft, fmu):
+    """The two FMUs coupled as the terminals say (aircraft V, vLat, yawRate, Fz,
+    steeringAngle to the gear; the gear's FyAirframe, MzAirframe back), 1 ms steps: a
+    steering command to the left (positive) makes the gear's tyre pull the nose left, and
+    the aircraft yaws and drifts left."""
+    plane, pv = slave(aircraft["2.0"], "aircraft")
+    gear, gv = slave(fmu, "gear")
+    for s in (plane, gear):
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+    plane.setReal([pv["taxiSpeed"], pv["steeringCommand"]], [5.0, 0.05])
+    gear.setReal([gv["psi0"]], [0.0])
+    for s in (plane, gear):
+        s.exitInitializationMode()
+    to_gear = ["V", "vLat", "yawRate", "Fz", "steeringAngle"]
+    to_plane = ["FyAirframe", "MzAirframe"]
+    h = 1e-3
+    for k in range(5000):
+        gear.setReal([gv[n] for n in to_gear], plane.getReal([pv[n] for n in to_gear]))
+        plane.setReal([pv[n] for n in to_plane], gear.getReal([gv[n] for n in to_plane]))
+        gear.doStep(k * h, h)
+        plane.doStep(k * h, h)
+    r, y, heading = plane.getReal([pv["yawRate"], pv["y"], pv["heading"]])
+    psi = gear.getReal([gv["psi"]])[0]
+    for s in (plane, gear):
+        s.terminate()
+        s.freeInstance()
+    assert r > 0 and heading > 0 and y > 0, (r, heading, y)
+    # The nose wheel follows the collar (within the tyre's twist of the structure).
+    assert 0 < psi < 0.06
+    # A steady turn of a wheel at 0.05 rad on a 5 m wheelbase: r is at most u delta / L.
+    assert r < 5.0 * 0.05 / 5.0 * 1.05
