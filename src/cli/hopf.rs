@@ -2,6 +2,8 @@ use super::{CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::onset::{hopf_points, unstable_roots, DEFAULT_SCAN};
 use nose_gear_shimmy::time_history::DEFAULT_LOAD;
+use shimmy_aircraft::on_aircraft::hopf_points_on_aircraft;
+use shimmy_aircraft::AircraftParams;
 
 #[derive(Args)]
 pub struct HopfArgs {
@@ -19,9 +21,72 @@ pub struct HopfArgs {
     /// Vertical load F_z (N).
     #[arg(long, default_value_t = DEFAULT_LOAD, allow_hyphen_values = true)]
     load: f64,
+    /// The gear under the example aircraft (docs/aircraft.md): its onset there, beside
+    /// the onset on a rigid mount at the aircraft's nose-wheel load.
+    #[arg(long = "on-aircraft", conflicts_with = "load")]
+    on_aircraft: bool,
+}
+
+/// `--on-aircraft`: the Hopf points of the coupled system and of the rigid mount.
+fn on_aircraft(args: &HopfArgs) -> CliResult {
+    let p = args.model.parameters()?;
+    let aircraft = AircraftParams::default();
+    let range = (args.from, args.to);
+    let coupled = hopf_points_on_aircraft(&p, &aircraft, range)
+        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let load = aircraft.nose_load();
+    let rigid = hopf_points(&p, load, range).map_err(|e| CliError::Usage(e.to_string()))?;
+    let first_coupled = coupled.iter().find(|h| h.growth_rate_slope > 0.0);
+    let first_rigid = rigid.iter().find(|h| h.destabilising());
+    let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+    if args.json {
+        let obj = serde_json::json!({
+            "tyre": p.tyre.cli_name(),
+            "nose_load": load,
+            "on_aircraft": first_coupled.map(|h| serde_json::json!({
+                "hopf_speed": h.speed, "omega": h.omega, "frequency_hz": hz(h.omega),
+                "criticality": h.criticality.as_str(),
+            })),
+            "rigid_mount": first_rigid.map(|h| serde_json::json!({
+                "hopf_speed": h.speed, "omega": h.omega, "frequency_hz": hz(h.omega),
+                "criticality": h.criticality.as_str(),
+            })),
+            "scan": [args.from, args.to],
+        });
+        println!("{obj}");
+        return Ok(());
+    }
+    println!(
+        "tyre model: {}; nose-wheel load of the example aircraft: {load:.1} N",
+        p.tyre
+    );
+    match first_coupled {
+        Some(h) => println!(
+            "on the aircraft: loss of stability at V = {:.6} m/s, omega = {:.4} rad/s ({:.4} Hz), {}",
+            h.speed,
+            h.omega,
+            hz(h.omega),
+            h.criticality.as_str()
+        ),
+        None => println!("on the aircraft: no loss of stability between {} and {} m/s", args.from, args.to),
+    }
+    match first_rigid {
+        Some(h) => println!(
+            "on a rigid mount: loss of stability at V = {:.6} m/s, omega = {:.4} rad/s ({:.4} Hz), {}",
+            h.speed,
+            h.omega,
+            hz(h.omega),
+            h.criticality.as_str()
+        ),
+        None => println!("on a rigid mount: no loss of stability between {} and {} m/s", args.from, args.to),
+    }
+    Ok(())
 }
 
 pub fn run(args: &HopfArgs) -> CliResult {
+    if args.on_aircraft {
+        return on_aircraft(args);
+    }
     let p = args.model.parameters()?;
     let points = hopf_points(&p, args.load, (args.from, args.to))
         .map_err(|e| CliError::Usage(e.to_string()))?;

@@ -92,3 +92,68 @@ def test_steering_left_turns_the_aircraft_left_through_the_gear(aircraft, fmu):
     assert 0 < psi < 0.06
     # A steady turn of a wheel at 0.05 rad on a 5 m wheelbase: r is at most u delta / L.
     assert r < 5.0 * 0.05 / 5.0 * 1.05
+
+
+def coupled_amplitudes(aircraft_fmu, gear_fmu, speed, seconds=4.0, h=1e-3):
+    """The gear and the aircraft co-simulated at `speed` from a small yaw (0.2 deg):
+    the gear's half peak-to-peak psi over the first and the last half second."""
+    plane, pv = slave(aircraft_fmu, "aircraft")
+    gear, gv = slave(gear_fmu, "gear")
+    for s in (plane, gear):
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+    plane.setReal([pv["taxiSpeed"]], [speed])
+    gear.setReal([gv["psi0"]], [np.radians(0.2)])
+    for s in (plane, gear):
+        s.exitInitializationMode()
+    to_gear = ["V", "vLat", "yawRate", "Fz", "steeringAngle"]
+    to_plane = ["FyAirframe", "MzAirframe"]
+    n = int(round(seconds / h))
+    psi = np.empty(n)
+    for k in range(n):
+        gear.setReal([gv[x] for x in to_gear], plane.getReal([pv[x] for x in to_gear]))
+        plane.setReal([pv[x] for x in to_plane], gear.getReal([gv[x] for x in to_plane]))
+        gear.doStep(k * h, h)
+        plane.doStep(k * h, h)
+        psi[k] = gear.getReal([gv["psi"]])[0]
+    for s in (plane, gear):
+        s.terminate()
+        s.freeInstance()
+    half = int(0.5 / h)
+    spread = lambda x: (x.max() - x.min()) / 2
+    return spread(psi[:half]), spread(psi[-half:])
+
+
+def test_the_onset_on_the_aircraft_separates_decay_from_growth_in_co_simulation(aircraft, fmu, shimmy):
+    """`shimmy hopf --on-aircraft` against the co-simulated pair: 3 % below its onset
+    speed a small yaw oscillation dies out, 3 % above it grows."""
+    import json
+    out = subprocess.run([shimmy, "hopf", "--on-aircraft", "--json"], capture_output=True,
+                         text=True, check=True)
+    onset = json.loads(out.stdout)["on_aircraft"]["hopf_speed"]
+    assert 15.0 < onset < 25.0, onset
+    first, last = coupled_amplitudes(aircraft["2.0"], fmu, 0.97 * onset)
+    assert last < 0.5 * first, (onset, first, last)
+    first, last = coupled_amplitudes(aircraft["2.0"], fmu, 1.03 * onset)
+    assert last > 2.0 * first, (onset, first, last)
+
+
+def test_between_the_two_onsets_the_gear_shimmies_on_the_aircraft_only(aircraft, fmu, shimmy):
+    """Halfway between the onset on the aircraft and the higher one on a rigid mount (at the
+    same nose-wheel load), the co-simulated gear on the aircraft shimmies and the gear on a
+    rigid mount does not: the airframe's motion lowers the onset, as the coupled
+    linearisation says."""
+    import json
+    out = json.loads(subprocess.run([shimmy, "hopf", "--on-aircraft", "--json"],
+                                    capture_output=True, text=True, check=True).stdout)
+    on_aircraft, rigid = out["on_aircraft"]["hopf_speed"], out["rigid_mount"]["hopf_speed"]
+    assert on_aircraft < rigid
+    middle = 0.5 * (on_aircraft + rigid)
+    first, last = coupled_amplitudes(aircraft["2.0"], fmu, middle, seconds=8.0)
+    assert last > 1.1 * first, (middle, first, last)
+    r = fmpy.simulate_fmu(fmu, stop_time=8.0, output_interval=1e-3, output=["psi"],
+                          start_values={"V": middle, "Fz": out["nose_load"], "psi0": np.radians(0.2)})
+    half = 500
+    spread = lambda x: (x.max() - x.min()) / 2
+    assert spread(r["psi"][-half:]) < 0.9 * spread(r["psi"][:half])

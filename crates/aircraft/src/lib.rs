@@ -29,6 +29,8 @@
 //! yawRate = r; Fz = the static nose-wheel load W·(−x_m)/(x_n − x_m); the steering
 //! angle as commanded.
 
+pub mod on_aircraft;
+
 use shimmy_core::scalar::Scalar;
 
 /// The state slots.

@@ -798,7 +798,9 @@ pub fn analyse_crossing<Y: System>(
 /// Points of the speed scan for crossings.
 pub const SCAN_POINTS: usize = 240;
 
-/// Every crossing of the imaginary axis for speeds in `range`, in increasing speed.
+/// Every crossing of the imaginary axis by a pair of roots (a Hopf point) for speeds in
+/// `range`, in increasing speed. A real root through 0 (a divergence) changes the count
+/// of unstable roots by one and is not a Hopf point: it is left out.
 pub fn hopf_points<Y: System>(sys: &Y, range: (f64, f64)) -> Result<Vec<Crossing>, OnsetError> {
     check_speed_range(range)?;
     let (lo, hi) = range;
@@ -831,6 +833,13 @@ pub fn hopf_points<Y: System>(sys: &Y, range: (f64, f64)) -> Result<Vec<Crossing
             // The roots themselves, for Newton's first frequency, only at the bracket.
             let ca = count_unstable(&linearise(sys, a)?);
             let cb = count_unstable(&linearise(sys, b)?);
+            if ca.unstable.abs_diff(cb.unstable) % 2 == 1 {
+                // A real root through λ = 0 (a divergence), not a pair through ±iω: no
+                // Hopf point, and Newton on Δ(iω) would find another crossing's.
+                v_prev = v;
+                c_prev = c;
+                continue;
+            }
             let guess_omega = if cb.critical_omega > 0.0 {
                 cb.critical_omega
             } else {

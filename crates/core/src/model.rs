@@ -118,6 +118,54 @@ impl Coupling {
     }
 }
 
+/// The coupling at one instant: the airframe's motion at the swivel point and the
+/// steering, with the rates the equations need (ṙ, δ̇). Over the scalar, so that a
+/// system that couples the gear to a modelled airframe carries their derivatives.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion<S> {
+    /// v_P.
+    pub lateral_velocity: S,
+    /// r.
+    pub yaw_rate: S,
+    /// ṙ.
+    pub yaw_acceleration: S,
+    /// δ.
+    pub steering_angle: S,
+    /// δ̇.
+    pub steering_rate: S,
+    /// T_s.
+    pub steering_torque: S,
+}
+
+impl Motion<f64> {
+    /// The same values as numbers of scalar `S` (without derivatives).
+    #[inline(always)]
+    pub fn constant<S: Scalar>(&self) -> Motion<S> {
+        Motion {
+            lateral_velocity: S::constant(self.lateral_velocity),
+            yaw_rate: S::constant(self.yaw_rate),
+            yaw_acceleration: S::constant(self.yaw_acceleration),
+            steering_angle: S::constant(self.steering_angle),
+            steering_rate: S::constant(self.steering_rate),
+            steering_torque: S::constant(self.steering_torque),
+        }
+    }
+
+    /// Whether any value is not 0.
+    pub fn any(&self) -> bool {
+        [
+            self.lateral_velocity,
+            self.yaw_rate,
+            self.yaw_acceleration,
+            self.steering_angle,
+            self.steering_rate,
+            self.steering_torque,
+        ]
+        .iter()
+        .any(|&v| v != 0.0)
+    }
+}
+
 /// Forward speed and vertical load, each a value at `t_ref` and a rate of change:
 /// held constant, or ramped as an FMU's input derivatives ask. Both are clipped at 0.
 /// The coupling to the airframe is ramped about the same `t_ref` (not clipped).
@@ -242,15 +290,11 @@ pub struct Drive {
     pub damping_coefficient: f64,
     pub speed_over_sigma: f64,
     pub inverse_inertia: f64,
-    /// Whether any coupling input below is not 0 (else the gear is on fixed ground).
+    /// Whether any coupling input of `motion` is not 0 (else the gear is on fixed
+    /// ground).
     pub coupled: bool,
-    /// The coupling inputs at this instant: v_P, r, ṙ, δ, δ̇, T_s.
-    pub lateral_velocity: f64,
-    pub yaw_rate: f64,
-    pub yaw_acceleration: f64,
-    pub steering_angle: f64,
-    pub steering_rate: f64,
-    pub steering_torque: f64,
+    /// The coupling inputs at this instant.
+    pub motion: Motion<f64>,
 }
 
 impl Drive {
@@ -268,33 +312,21 @@ impl Drive {
             speed_over_sigma: speed / p.sigma,
             inverse_inertia: 1.0 / p.iz,
             coupled: false,
-            lateral_velocity: 0.0,
-            yaw_rate: 0.0,
-            yaw_acceleration: 0.0,
-            steering_angle: 0.0,
-            steering_rate: 0.0,
-            steering_torque: 0.0,
+            motion: Motion::default(),
         }
     }
 
     /// This drive with the coupling inputs `dt` after their reference time.
     pub fn coupled(mut self, c: &Coupling, dt: f64) -> Self {
-        self.lateral_velocity = c.lateral_velocity.after(dt);
-        self.yaw_rate = c.yaw_rate.after(dt);
-        self.yaw_acceleration = c.yaw_rate.rate;
-        self.steering_angle = c.steering_angle.after(dt);
-        self.steering_rate = c.steering_angle.rate;
-        self.steering_torque = c.steering_torque.after(dt);
-        self.coupled = [
-            self.lateral_velocity,
-            self.yaw_rate,
-            self.yaw_acceleration,
-            self.steering_angle,
-            self.steering_rate,
-            self.steering_torque,
-        ]
-        .iter()
-        .any(|&v| v != 0.0);
+        self.motion = Motion {
+            lateral_velocity: c.lateral_velocity.after(dt),
+            yaw_rate: c.yaw_rate.after(dt),
+            yaw_acceleration: c.yaw_rate.rate,
+            steering_angle: c.steering_angle.after(dt),
+            steering_rate: c.steering_angle.rate,
+            steering_torque: c.steering_torque.after(dt),
+        };
+        self.coupled = self.motion.any();
         self
     }
 }
@@ -340,7 +372,8 @@ pub fn evaluate_as<const COUPLED: bool>(
     let loads = tyre.loads(p, &contact(x, drive.load), regime);
     let swivel_moment = loads.swivel_moment(p.e);
     let gear = [x[PSI], x[PSI_DOT], x[Y1]];
-    let (rates, damping_moment) = rates::<f64, COUPLED>(p, drive, &gear, swivel_moment);
+    let (rates, damping_moment) =
+        rates::<f64, COUPLED>(p, drive, &drive.motion, &gear, swivel_moment);
     Snapshot {
         loads,
         swivel_moment,
@@ -362,9 +395,10 @@ pub fn gear_rates<S: Scalar>(
 ) -> ([S; GEAR_STATES], S) {
     // On fixed ground the coupling terms are not computed at all, and the result is the
     // uncoupled equations' to the bit.
+    let motion = drive.motion.constant::<S>();
     match drive.coupled {
-        true => rates::<S, true>(p, drive, x, swivel_moment),
-        false => rates::<S, false>(p, drive, x, swivel_moment),
+        true => rates::<S, true>(p, drive, &motion, x, swivel_moment),
+        false => rates::<S, false>(p, drive, &motion, x, swivel_moment),
     }
 }
 
@@ -374,26 +408,27 @@ pub fn gear_rates<S: Scalar>(
 pub fn rates<S: Scalar, const COUPLED: bool>(
     p: &Parameters,
     drive: &Drive,
+    motion: &Motion<S>,
     x: &[S; GEAR_STATES],
     swivel_moment: S,
 ) -> ([S; GEAR_STATES], S) {
-    let plus = |x: S, c: f64| if COUPLED { x + c } else { x };
-    let minus = |x: S, c: f64| if COUPLED { x - c } else { x };
+    let plus = |x: S, c: S| if COUPLED { x + c } else { x };
+    let minus = |x: S, c: S| if COUPLED { x - c } else { x };
     let (psi, psi_dot, y1) = (x[PSI], x[PSI_DOT], x[Y1]);
     // The wheel's yaw rate over the ground, and the structure's twist and its rate.
-    let wheel_yaw_rate = plus(psi_dot, drive.yaw_rate);
+    let wheel_yaw_rate = plus(psi_dot, motion.yaw_rate);
     let (twist, twist_rate) = (
-        minus(psi, drive.steering_angle),
-        minus(psi_dot, drive.steering_rate),
+        minus(psi, motion.steering_angle),
+        minus(psi_dot, motion.steering_rate),
     );
     let damping_moment = wheel_yaw_rate * -drive.damping_coefficient;
     // The tyre's moment is the last to be ready: added last.
     let moments = (damping_moment - p.stiffness(twist) - twist_rate * p.c) + swivel_moment;
     let psi_ddot = minus(
-        plus(moments, drive.steering_torque) * drive.inverse_inertia,
-        drive.yaw_acceleration,
+        plus(moments, motion.steering_torque) * drive.inverse_inertia,
+        motion.yaw_acceleration,
     );
-    let y_dot = minus(psi * drive.speed, drive.lateral_velocity) + wheel_yaw_rate * (p.e - p.a)
+    let y_dot = minus(psi * drive.speed, motion.lateral_velocity) + wheel_yaw_rate * (p.e - p.a)
         - y1 * drive.speed_over_sigma;
     ([psi_dot, psi_ddot, y_dot], damping_moment)
 }
@@ -403,10 +438,15 @@ pub fn rates<S: Scalar, const COUPLED: bool>(
 /// With the tyre unloaded it is −I_z (ψ̈ + ṙ), so that a rigid airframe driven by it
 /// keeps the total yaw momentum.
 pub fn airframe_moment(p: &Parameters, inputs: &Inputs, t: f64, x: &State) -> f64 {
-    let c = &inputs.coupling;
-    let dt = t - inputs.t_ref;
-    let (angle, torque) = (c.steering_angle.after(dt), c.steering_torque.after(dt));
-    (x[PSI_DOT] - c.steering_angle.rate) * p.c + p.stiffness(x[PSI] - angle) - torque
+    let drive = Drive::at(p, inputs, t);
+    airframe_moment_of(p, &drive.motion, x[PSI], x[PSI_DOT])
+}
+
+/// [`airframe_moment`] over the scalar, at a gear state (ψ, ψ̇) and coupling `motion`.
+#[inline]
+pub fn airframe_moment_of<S: Scalar>(p: &Parameters, motion: &Motion<S>, psi: S, psi_dot: S) -> S {
+    (psi_dot - motion.steering_rate) * p.c + p.stiffness(psi - motion.steering_angle)
+        - motion.steering_torque
 }
 
 /// The regime of the tyre's load laws at a state.

@@ -1,0 +1,136 @@
+//! The nose gear on the aircraft as one system, for the onset analysis of the core
+//! ([`shimmy_core::hopf`]): the gear's equations (`model::rates`, coupled) and the
+//! aircraft's ([`crate::rates`]), joined at the swivel point as the two FMUs are joined
+//! in a co-simulation, with nothing written a second time.
+//!
+//! States: ψ, ψ̇, y₁ of the gear, then v, r, y_L, y_R of the aircraft (seven). The
+//! heading and the ground position do not act back on the rest (they only integrate
+//! it), so they are left out of the linearisation; the steering is held at 0. Memoryless
+//! tyres only: the nose tyre's memory (von Schlippe) would need its trace kept against
+//! the swivel point's path, which the coupled equations do not yet do.
+
+use crate::{rates as aircraft_rates, AircraftInputs, AircraftParams, STATES};
+use shimmy_core::hopf::{self, Crossing, System};
+use shimmy_core::model::{airframe_moment_of, rates as gear_rates, Drive, Motion};
+use shimmy_core::onset::OnsetError;
+use shimmy_core::params::{Parameters, TyreKind};
+use shimmy_core::tyre::{new_tyre, ContactState, LawInputs, LawScalar, TyreModel};
+
+const PSI: usize = 0;
+const PSI_DOT: usize = 1;
+const Y1: usize = 2;
+/// Where the aircraft's states begin: v, r, y_L, y_R (its slots 0, 1, 5, 6).
+const AIRCRAFT: usize = 3;
+const AIRCRAFT_SLOTS: [usize; 4] = [
+    crate::LATERAL_VELOCITY,
+    crate::YAW_RATE,
+    crate::LEFT_TYRE,
+    crate::RIGHT_TYRE,
+];
+
+/// The gear with parameters `gear` under the aircraft `aircraft`, taxiing straight.
+pub struct OnAircraft {
+    gear: Parameters,
+    tyre: Box<dyn TyreModel>,
+    aircraft: AircraftParams,
+}
+
+impl OnAircraft {
+    pub fn new(gear: &Parameters, aircraft: &AircraftParams) -> Result<Self, OnsetError> {
+        gear.validate().map_err(OnsetError::Params)?;
+        aircraft.check().map_err(OnsetError::InvalidRange)?;
+        if gear.tyre == TyreKind::VON_SCHLIPPE {
+            return Err(OnsetError::InvalidRange(
+                "the onset on the aircraft is for the memoryless tyres (Somieski, Magic Formula): von Schlippe's trace is not yet kept against the swivel point's path".into(),
+            ));
+        }
+        Ok(OnAircraft {
+            gear: gear.clone(),
+            tyre: new_tyre(gear),
+            aircraft: *aircraft,
+        })
+    }
+
+    /// The nose-wheel load the aircraft puts on the gear (N).
+    pub fn load(&self) -> f64 {
+        self.aircraft.nose_load()
+    }
+}
+
+impl System for OnAircraft {
+    fn dimension(&self) -> usize {
+        AIRCRAFT + AIRCRAFT_SLOTS.len()
+    }
+
+    fn rhs<S: LawScalar>(&self, speed: f64, x: &[S], _delayed: &[S], dx: &mut [S]) {
+        let (p, tyre) = (&self.gear, self.tyre.as_ref());
+        let load = self.load();
+        let contact = ContactState {
+            psi: x[PSI].re(),
+            psi_dot: x[PSI_DOT].re(),
+            y1: x[Y1].re(),
+            s: 0.0,
+            fz: load,
+        };
+        let law = LawInputs {
+            psi: x[PSI],
+            psi_dot: x[PSI_DOT],
+            y1: x[Y1],
+            fz: S::constant(load),
+            delayed_front: S::constant(0.0),
+        };
+        let loads = S::law(tyre, p, &law, tyre.regime_of(p, &contact));
+        // The aircraft under the gear's loads at the swivel point (the steering held at 0).
+        let zero = S::constant(0.0);
+        let held = Motion {
+            lateral_velocity: zero,
+            yaw_rate: zero,
+            yaw_acceleration: zero,
+            steering_angle: zero,
+            steering_rate: zero,
+            steering_torque: zero,
+        };
+        let mut a = [zero; STATES];
+        for (k, &slot) in AIRCRAFT_SLOTS.iter().enumerate() {
+            a[slot] = x[AIRCRAFT + k];
+        }
+        let inputs = AircraftInputs {
+            speed,
+            gear_force: loads.fy * x[PSI].cos(),
+            gear_moment: airframe_moment_of(p, &held, x[PSI], x[PSI_DOT]),
+        };
+        let da = aircraft_rates(&self.aircraft, &inputs, &a);
+        // The gear under the aircraft's motion at the swivel point.
+        let drive = crate::gear_drive(&self.aircraft, speed, &a);
+        let motion = Motion {
+            lateral_velocity: drive.lateral_velocity,
+            yaw_rate: drive.yaw_rate,
+            yaw_acceleration: da[crate::YAW_RATE],
+            ..held
+        };
+        let steady = Drive::steady(p, speed, load);
+        let (gear, _) = gear_rates::<S, true>(
+            p,
+            &steady,
+            &motion,
+            &[x[PSI], x[PSI_DOT], x[Y1]],
+            loads.swivel_moment(p.e),
+        );
+        dx[..AIRCRAFT].copy_from_slice(&gear);
+        for (k, &slot) in AIRCRAFT_SLOTS.iter().enumerate() {
+            dx[AIRCRAFT + k] = da[slot];
+        }
+    }
+}
+
+/// Every crossing of the imaginary axis of the gear on the aircraft between the speeds
+/// of `range`, with frequency and criticality, as [`shimmy_core::onset::hopf_points`]
+/// gives them on a rigid mount.
+pub fn hopf_points_on_aircraft(
+    gear: &Parameters,
+    aircraft: &AircraftParams,
+    range: (f64, f64),
+) -> Result<Vec<Crossing>, OnsetError> {
+    hopf::check_speed_range(range)?;
+    hopf::hopf_points(&OnAircraft::new(gear, aircraft)?, range)
+}
