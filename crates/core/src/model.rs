@@ -103,6 +103,18 @@ impl Coupling {
         }
     }
 
+    /// The motion `dt` after the reference time.
+    pub fn motion_after(&self, dt: f64) -> Motion<f64> {
+        Motion {
+            lateral_velocity: self.lateral_velocity.after(dt),
+            yaw_rate: self.yaw_rate.after(dt),
+            yaw_acceleration: self.yaw_rate.rate,
+            steering_angle: self.steering_angle.after(dt),
+            steering_rate: self.steering_angle.rate,
+            steering_torque: self.steering_torque.after(dt),
+        }
+    }
+
     /// The same functions of time about a reference `dt` later.
     pub fn rebased(&self, dt: f64) -> Self {
         let move_by = |r: Ramp| Ramp {
@@ -318,14 +330,7 @@ impl Drive {
 
     /// This drive with the coupling inputs `dt` after their reference time.
     pub fn coupled(mut self, c: &Coupling, dt: f64) -> Self {
-        self.motion = Motion {
-            lateral_velocity: c.lateral_velocity.after(dt),
-            yaw_rate: c.yaw_rate.after(dt),
-            yaw_acceleration: c.yaw_rate.rate,
-            steering_angle: c.steering_angle.after(dt),
-            steering_rate: c.steering_angle.rate,
-            steering_torque: c.steering_torque.after(dt),
-        };
+        self.motion = c.motion_after(dt);
         self.coupled = self.motion.any();
         self
     }
@@ -421,7 +426,7 @@ pub fn rates<S: Scalar, const COUPLED: bool>(
         minus(psi, motion.steering_angle),
         minus(psi_dot, motion.steering_rate),
     );
-    let damping_moment = wheel_yaw_rate * -drive.damping_coefficient;
+    let damping_moment = tyre_damping(drive, wheel_yaw_rate);
     // The tyre's moment is the last to be ready: added last.
     let moments = (damping_moment - p.stiffness(twist) - twist_rate * p.c) + swivel_moment;
     let psi_ddot = minus(
@@ -433,13 +438,40 @@ pub fn rates<S: Scalar, const COUPLED: bool>(
     ([psi_dot, psi_ddot, y_dot], damping_moment)
 }
 
+/// M_d for the wheel's yaw rate over the ground.
+#[inline(always)]
+fn tyre_damping<S: Scalar>(drive: &Drive, wheel_yaw_rate: S) -> S {
+    wheel_yaw_rate * -drive.damping_coefficient
+}
+
+/// The tyre's loads, M_s and M_d at a state: what the outputs need of the equations,
+/// without the rates.
+pub fn loads_at(
+    p: &Parameters,
+    tyre: &dyn TyreModel,
+    regime: Regime,
+    drive: &Drive,
+    x: &State,
+) -> (TyreLoads, f64, f64) {
+    let loads = tyre.loads(p, &contact(x, drive.load), regime);
+    let wheel_yaw_rate = match drive.coupled {
+        true => x[PSI_DOT] + drive.motion.yaw_rate,
+        false => x[PSI_DOT],
+    };
+    (
+        loads,
+        loads.swivel_moment(p.e),
+        tyre_damping(drive, wheel_yaw_rate),
+    )
+}
+
 /// The yaw moment the gear passes to the airframe about the swivel axis,
 /// c (ψ̇ − δ̇) + k(ψ − δ) − T_s: the structure's twist and the steering torque's reaction.
 /// With the tyre unloaded it is −I_z (ψ̈ + ṙ), so that a rigid airframe driven by it
 /// keeps the total yaw momentum.
 pub fn airframe_moment(p: &Parameters, inputs: &Inputs, t: f64, x: &State) -> f64 {
-    let drive = Drive::at(p, inputs, t);
-    airframe_moment_of(p, &drive.motion, x[PSI], x[PSI_DOT])
+    let motion = inputs.coupling.motion_after(t - inputs.t_ref);
+    airframe_moment_of(p, &motion, x[PSI], x[PSI_DOT])
 }
 
 /// [`airframe_moment`] over the scalar, at a gear state (ψ, ψ̇) and coupling `motion`.

@@ -388,14 +388,10 @@ impl Simulation {
     }
 
     fn outputs_at(&self, t: f64, x: &State) -> Outputs {
-        let snap = model::evaluate(
-            &self.params,
-            self.tyre.as_ref(),
-            self.regime,
-            &self.inputs,
-            t,
-            x,
-        );
+        let p = &self.params;
+        let drive = model::Drive::at(p, &self.inputs, t);
+        let (loads, swivel_moment, damping_moment) =
+            model::loads_at(p, self.tyre.as_ref(), self.regime, &drive, x);
         // libm's, not the platform's: the same bits on Linux and Windows.
         let (sin_psi, cos_psi) = libm::sincos(x[PSI]);
         Outputs {
@@ -403,16 +399,16 @@ impl Simulation {
             psi_dot: x[PSI_DOT],
             y: x[Y1],
             alpha: x[Y1] / self.params.sigma,
-            fy: snap.loads.fy,
-            mz: snap.loads.mz,
-            swivel_moment: snap.swivel_moment,
-            damping_moment: snap.damping_moment,
+            fy: loads.fy,
+            mz: loads.mz,
+            swivel_moment,
+            damping_moment,
             speed: self.inputs.speed_at(t),
             load: self.inputs.load_at(t),
             distance: x[DISTANCE],
-            fx_airframe: -snap.loads.fy * sin_psi,
-            fy_airframe: snap.loads.fy * cos_psi,
-            mz_airframe: model::airframe_moment(&self.params, &self.inputs, t, x),
+            fx_airframe: -loads.fy * sin_psi,
+            fy_airframe: loads.fy * cos_psi,
+            mz_airframe: model::airframe_moment_of(p, &drive.motion, x[PSI], x[PSI_DOT]),
         }
     }
 

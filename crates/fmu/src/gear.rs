@@ -827,7 +827,10 @@ impl FmuModel for Gear {
                 let i = sim.inputs();
                 self.inputs.speed = i.speed_at(end);
                 self.inputs.load = i.load_at(end);
-                self.inputs.coupling = i.coupling.rebased(end - i.t_ref);
+                // Held coupling inputs (the usual case) keep their values.
+                if i.coupling.ramps().iter().any(|r| r.rate != 0.0) {
+                    self.inputs.coupling = i.coupling.rebased(end - i.t_ref);
+                }
                 Ok(())
             }
             Err(failure) => Err(step_failure(failure, sim.time(), step, budget)),
