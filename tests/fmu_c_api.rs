@@ -519,3 +519,36 @@ fn outputs_read_alone_or_with_a_parameter_are_the_same_bits() {
         fmi2Error
     );
 }
+
+/// NaN or infinite coupling inputs and derivatives are refused with fmi2Error and a
+/// message naming the input, and the instance continues exactly as one that never saw
+/// them (MODEL.md's coupling inputs; the layer checks the range, the gear the rates).
+#[test]
+fn bad_coupling_inputs_and_derivatives_are_refused_and_change_nothing() {
+    for tyre in [1, 2, 3] {
+        let a = Fmu::initialised(&[("V", 25.0)], &[("tyreModel", tyre)]);
+        let b = Fmu::initialised(&[("V", 25.0)], &[("tyreModel", tyre)]);
+        let (mut ta, mut tb) = (0.0, 0.0);
+        assert_eq!(a.run(&mut ta, 1e-3, 50), b.run(&mut tb, 1e-3, 50));
+        let before = a.outputs();
+        for name in ["vLat", "yawRate", "steeringAngle", "steeringTorque"] {
+            let vr = vr_of(name);
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e30] {
+                refused(&a, unsafe { fmi2SetReal(a.c, &vr, 1, &bad) }, &[name]);
+                let order = 1;
+                refused(
+                    &a,
+                    unsafe { fmi2SetRealInputDerivatives(a.c, &vr, 1, &order, &bad) },
+                    &[name],
+                );
+            }
+            assert_eq!(a.real(vr), 0.0, "{name} kept");
+        }
+        assert_eq!(a.outputs(), before);
+        assert_eq!(
+            a.run(&mut ta, 1e-3, 50),
+            b.run(&mut tb, 1e-3, 50),
+            "tyre {tyre}"
+        );
+    }
+}
