@@ -294,3 +294,26 @@ fn coupling_inputs_add_the_airframe_loads_to_the_table() {
         "{err}"
     );
 }
+
+/// `hopf --on-aircraft`: the onset under the example aircraft beside the rigid mount's at
+/// the aircraft's nose-wheel load, which `hopf --load` gives on its own; von Schlippe is
+/// refused with the reason.
+#[test]
+fn hopf_on_the_aircraft_prints_both_onsets() {
+    let (code, out, err) = shimmy(&["hopf", "--on-aircraft", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let (on, rigid) = (&v["on_aircraft"], &v["rigid_mount"]);
+    let load = v["nose_load"].as_f64().unwrap();
+    let (_, plain, _) = shimmy(&["hopf", "--json", "--load", &load.to_string()]);
+    let plain: serde_json::Value = serde_json::from_str(&plain).unwrap();
+    assert_eq!(rigid["hopf_speed"], plain["hopf_speed"]);
+    let (a, r) = (
+        on["hopf_speed"].as_f64().unwrap(),
+        rigid["hopf_speed"].as_f64().unwrap(),
+    );
+    assert!(a < r && r - a < 0.1, "{a} {r}");
+    let (code, _, err) = shimmy(&["hopf", "--on-aircraft", "--tyre", "von-schlippe"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("memoryless"), "{err}");
+}
