@@ -14,7 +14,7 @@ use shimmy_core::hopf::{self, Crossing, System};
 use shimmy_core::model::{airframe_moment_of, rates as gear_rates, Drive, Motion};
 use shimmy_core::onset::OnsetError;
 use shimmy_core::params::{Parameters, TyreKind};
-use shimmy_core::tyre::{new_tyre, ContactState, LawInputs, LawScalar, TyreModel};
+use shimmy_core::tyre::{loads_over, new_tyre, LawScalar, TyreModel};
 
 const PSI: usize = 0;
 const PSI_DOT: usize = 1;
@@ -65,21 +65,7 @@ impl System for OnAircraft {
     fn rhs<S: LawScalar>(&self, speed: f64, x: &[S], _delayed: &[S], dx: &mut [S]) {
         let (p, tyre) = (&self.gear, self.tyre.as_ref());
         let load = self.load();
-        let contact = ContactState {
-            psi: x[PSI].re(),
-            psi_dot: x[PSI_DOT].re(),
-            y1: x[Y1].re(),
-            s: 0.0,
-            fz: load,
-        };
-        let law = LawInputs {
-            psi: x[PSI],
-            psi_dot: x[PSI_DOT],
-            y1: x[Y1],
-            fz: S::constant(load),
-            delayed_front: S::constant(0.0),
-        };
-        let loads = S::law(tyre, p, &law, tyre.regime_of(p, &contact));
+        let loads = loads_over(tyre, p, x, load, S::constant(0.0));
         // The aircraft under the gear's loads at the swivel point (the steering held at 0).
         let zero = S::constant(0.0);
         let held = Motion {

@@ -16,7 +16,7 @@ pub use crate::hopf::{
 use crate::model::{gear_rates, Drive, GEAR_STATES, PSI, PSI_DOT, Y1};
 use crate::params::Parameters;
 use crate::scalar::{seeded, Dual64, HyperHyperDual64, Scalar};
-use crate::tyre::{new_tyre, ContactState, LawInputs, LawScalar, TyreModel};
+use crate::tyre::{new_tyre, LawScalar, TyreModel};
 use nalgebra::{DMatrix, Matrix3};
 
 type CMat = [[C64; 3]; 3];
@@ -84,22 +84,9 @@ impl<'a> Gear<'a> {
 
     /// M_s from the tyre's load law, with the front contact position `delayed` ago.
     fn swivel_moment<S: LawScalar>(&self, x: &[S], delayed: &[S]) -> S {
-        let (p, tyre, fz) = (self.p, self.tyre.as_ref(), self.load);
-        let contact = ContactState {
-            psi: x[PSI].re(),
-            psi_dot: x[PSI_DOT].re(),
-            y1: x[Y1].re(),
-            s: 0.0,
-            fz,
-        };
-        let inputs = LawInputs {
-            psi: x[PSI],
-            psi_dot: x[PSI_DOT],
-            y1: x[Y1],
-            fz: S::constant(fz),
-            delayed_front: S::front(tyre, p, delayed[PSI], delayed[Y1]),
-        };
-        S::law(tyre, p, &inputs, tyre.regime_of(p, &contact)).swivel_moment(p.e)
+        let (p, tyre) = (self.p, self.tyre.as_ref());
+        let delayed_front = S::front(tyre, p, delayed[PSI], delayed[Y1]);
+        crate::tyre::loads_over(tyre, p, x, self.load, delayed_front).swivel_moment(p.e)
     }
 
     /// A₀ and A₁ at the equilibrium from the cached tyre part: the same dual-number

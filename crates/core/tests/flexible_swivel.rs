@@ -24,7 +24,7 @@ use shimmy_core::hopf::{self, System};
 use shimmy_core::model::{gear_rates, Drive};
 use shimmy_core::params::Parameters;
 use shimmy_core::periodic::{self, Shooting};
-use shimmy_core::tyre::{new_tyre, ContactState, LawInputs, LawScalar, TyreModel};
+use shimmy_core::tyre::{loads_over, new_tyre, LawScalar, TyreModel};
 
 const LOAD: f64 = 9000.0;
 
@@ -62,21 +62,7 @@ impl System for FlexibleSwivel {
 
     fn rhs<S: LawScalar>(&self, speed: f64, x: &[S], _delayed: &[S], dx: &mut [S]) {
         let (p, tyre) = (&self.p, self.tyre.as_ref());
-        let contact = ContactState {
-            psi: x[PSI].re(),
-            psi_dot: x[PSI_DOT].re(),
-            y1: x[Y1].re(),
-            s: 0.0,
-            fz: LOAD,
-        };
-        let inputs = LawInputs {
-            psi: x[PSI],
-            psi_dot: x[PSI_DOT],
-            y1: x[Y1],
-            fz: S::constant(LOAD),
-            delayed_front: S::constant(0.0),
-        };
-        let loads = S::law(tyre, p, &inputs, tyre.regime_of(p, &contact));
+        let loads = loads_over(tyre, p, x, LOAD, S::constant(0.0));
         let drive = Drive::steady(p, speed, LOAD);
         let (gear, _) = gear_rates(
             p,

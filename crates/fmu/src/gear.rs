@@ -291,23 +291,7 @@ const fn input(
     range: Range,
     description: &'static str,
 ) -> Variable {
-    Variable {
-        name,
-        vr,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        initial: Initial::NotApplicable,
-        var_type: VarType::Real,
-        unit: Some(unit),
-        display_unit: None,
-        start: Some(start),
-        description,
-        codes: &[],
-        range: Some(range),
-        output_dependencies: &[],
-        initial_dependencies: Dependencies::Listed(&[]),
-        binding: Binding::Input(index),
-    }
+    Variable::input(name, vr, index, Some(unit), start, range, description)
 }
 
 const fn output(index: usize, spec: &'static OutputSpec) -> Variable {

@@ -158,6 +158,35 @@ macro_rules! law_scalar {
 law_scalar!(Dual64, law_dual, front_dual);
 law_scalar!(HyperHyperDual64, law_hyper, front_hyper);
 
+/// The tyre's loads over the scalar at the gear state `x` = (ψ, ψ̇, y₁, …) under the
+/// load `fz`, with the front contact's position one delay ago `delayed_front` (0 for a
+/// memoryless tyre): the law's branch from the values, its derivatives from the scalar.
+/// What the analysis of any system with this tyre evaluates.
+pub fn loads_over<S: LawScalar>(
+    tyre: &dyn TyreModel,
+    p: &Parameters,
+    x: &[S],
+    fz: f64,
+    delayed_front: S,
+) -> TyreLoads<S> {
+    let (psi, psi_dot, y1) = (x[0], x[1], x[2]);
+    let contact = ContactState {
+        psi: psi.re(),
+        psi_dot: psi_dot.re(),
+        y1: y1.re(),
+        s: 0.0,
+        fz,
+    };
+    let inputs = LawInputs {
+        psi,
+        psi_dot,
+        y1,
+        fz: S::constant(fz),
+        delayed_front,
+    };
+    S::law(tyre, p, &inputs, tyre.regime_of(p, &contact))
+}
+
 /// The interface every tyre model implements.
 pub trait TyreModel: Send + Sync + fmt::Debug {
     fn kind(&self) -> TyreKind;
