@@ -20,15 +20,7 @@ use shimmy_aircraft::{
 /// `modelIdentifier` and `modelName`.
 pub const MODEL_IDENTIFIER: &str = "TaxiingAircraft";
 
-const D: AircraftParams = AircraftParams {
-    mass: 6000.0,
-    yaw_inertia: 29040.0,
-    nose_gear_position: 4.235,
-    main_gear_position: -0.765,
-    main_cornering: 10.0,
-    main_relaxation: 0.5,
-    min_speed: 0.5,
-};
+const D: AircraftParams = AircraftParams::DEFAULT;
 
 const START: Range = Range::closed(-10.0, 10.0);
 

@@ -87,19 +87,22 @@ pub struct AircraftParams {
 
 impl Default for AircraftParams {
     fn default() -> Self {
-        AircraftParams {
-            mass: 6000.0,
-            yaw_inertia: 29_040.0, // 6000 kg · (2.2 m)²
-            nose_gear_position: 4.235,
-            main_gear_position: -0.765,
-            main_cornering: 10.0,
-            main_relaxation: 0.5,
-            min_speed: 0.5,
-        }
+        AircraftParams::DEFAULT
     }
 }
 
 impl AircraftParams {
+    /// The values reasoned at each field.
+    pub const DEFAULT: AircraftParams = AircraftParams {
+        mass: 6000.0,
+        yaw_inertia: 29_040.0, // 6000 kg · (2.2 m)²
+        nose_gear_position: 4.235,
+        main_gear_position: -0.765,
+        main_cornering: 10.0,
+        main_relaxation: 0.5,
+        min_speed: 0.5,
+    };
+
     /// The weight (N).
     pub fn weight(&self) -> f64 {
         self.mass * GRAVITY

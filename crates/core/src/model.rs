@@ -103,6 +103,11 @@ impl Coupling {
         }
     }
 
+    /// Whether every input is held (no rate): then their values do not change.
+    pub fn is_held(&self) -> bool {
+        self.ramps().iter().all(|r| r.rate == 0.0)
+    }
+
     /// The motion `dt` after the reference time.
     pub fn motion_after(&self, dt: f64) -> Motion<f64> {
         Motion {
@@ -469,12 +474,7 @@ pub fn loads_at(
 /// c (ψ̇ − δ̇) + k(ψ − δ) − T_s: the structure's twist and the steering torque's reaction.
 /// With the tyre unloaded it is −I_z (ψ̈ + ṙ), so that a rigid airframe driven by it
 /// keeps the total yaw momentum.
-pub fn airframe_moment(p: &Parameters, inputs: &Inputs, t: f64, x: &State) -> f64 {
-    let motion = inputs.coupling.motion_after(t - inputs.t_ref);
-    airframe_moment_of(p, &motion, x[PSI], x[PSI_DOT])
-}
-
-/// [`airframe_moment`] over the scalar, at a gear state (ψ, ψ̇) and coupling `motion`.
+/// At a gear state (ψ, ψ̇) and coupling `motion`, over the scalar.
 #[inline]
 pub fn airframe_moment_of<S: Scalar>(p: &Parameters, motion: &Motion<S>, psi: S, psi_dot: S) -> S {
     (psi_dot - motion.steering_rate) * p.c + p.stiffness(psi - motion.steering_angle)

@@ -477,10 +477,9 @@ impl Simulation {
             false => model::Drive::steady(p, inputs.speed_at(t), inputs.load_at(t)),
         };
         // Held inputs (no ramp) give the same drive at every stage: work it out once.
-        let held = (inputs.speed_rate == 0.0
-            && inputs.load_rate == 0.0
-            && inputs.coupling.ramps().iter().all(|r| r.rate == 0.0))
-        .then(|| drive_at(inputs.t_ref));
+        let held =
+            (inputs.speed_rate == 0.0 && inputs.load_rate == 0.0 && inputs.coupling.is_held())
+                .then(|| drive_at(inputs.t_ref));
         #[inline(always)]
         move |t, x| {
             stats.rhs_evaluations = stats.rhs_evaluations.wrapping_add(1);
