@@ -38,7 +38,7 @@ def test_the_aircraft_fmu_validates_and_passes_fmutool(aircraft, version):
 
 def test_a_side_slip_decays_alike_in_both_standards(aircraft):
     runs = [fmpy.simulate_fmu(aircraft[v], stop_time=10.0, output_interval=0.01,
-                              start_values={"taxiSpeed": 20.0, "lateralVelocity0": 0.5},
+                              start_values={"taxiSpeed0": 20.0, "lateralVelocity0": 0.5},
                               output=["lateralVelocity", "yawRate", "Fz", "V"])
             for v in ("2.0", "3.0")]
     two, three = runs
@@ -70,7 +70,7 @@ def test_steering_left_turns_the_aircraft_left_through_the_gear(aircraft, fmu):
         s.instantiate()
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
-    plane.setReal([pv["taxiSpeed"], pv["steeringCommand"]], [5.0, 0.05])
+    plane.setReal([pv["taxiSpeed0"], pv["steeringCommand"]], [5.0, 0.05])
     gear.setReal([gv["psi0"]], [0.0])
     for s in (plane, gear):
         s.exitInitializationMode()
@@ -103,7 +103,7 @@ def coupled_amplitudes(aircraft_fmu, gear_fmu, speed, seconds=4.0, h=1e-3):
         s.instantiate()
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
-    plane.setReal([pv["taxiSpeed"]], [speed])
+    plane.setReal([pv["taxiSpeed0"]], [speed])
     gear.setReal([gv["psi0"]], [np.radians(0.2)])
     for s in (plane, gear):
         s.exitInitializationMode()

@@ -14,7 +14,8 @@ use fmi_layer::ode::{Ode, OdeModel};
 use fmi_layer::variables::Variable;
 use fmi_layer::Range;
 use shimmy_aircraft::{
-    gear_drive, rates, AircraftInputs, AircraftParams, LATERAL_VELOCITY, STATES, YAW_RATE,
+    gear_drive, rates, AircraftInputs, AircraftParams, FORWARD_SPEED, LATERAL_VELOCITY, STATES,
+    YAW_RATE,
 };
 
 /// `modelIdentifier` and `modelName`.
@@ -24,14 +25,15 @@ const D: AircraftParams = AircraftParams::DEFAULT;
 
 const START: Range = Range::closed(-10.0, 10.0);
 
-/// Value references: inputs from 0, outputs from 10, parameters from 100.
+/// Value references: inputs from 1, outputs from 10, parameters from 100 (0 was the
+/// forward speed as an input, before it became a state driven by `acceleration`).
 #[rustfmt::skip]
-pub static VARIABLES: [Variable; 22] = [
-    Variable::input("taxiSpeed", 0, 0, Some("m/s"), 10.0, Range::closed(0.0, 100.0), "Forward speed u of the aircraft (prescribed)"),
+pub static VARIABLES: [Variable; 23] = [
+    Variable::input("acceleration", 4, 0, Some("m/s2"), 0.0, Range::closed(-10.0, 10.0), "Longitudinal acceleration du/dt of the aircraft (prescribed; the aircraft stops at u = 0, it does not reverse)"),
     Variable::input("steeringCommand", 1, 1, Some("rad"), 0.0, Range::closed(-1.0, 1.0), "Nose-wheel steering command, relative to the airframe"),
     Variable::input("FyAirframe", 2, 2, Some("N"), 0.0, Range::closed(-1e7, 1e7), "The nose gear's lateral force on the airframe at its swivel point"),
     Variable::input("MzAirframe", 3, 3, Some("N.m"), 0.0, Range::closed(-1e8, 1e8), "The nose gear's yaw moment on the airframe"),
-    Variable::output("V", 10, 0, Some("m/s"), "Forward speed of the nose gear's swivel point", &["taxiSpeed"], &["taxiSpeed"]),
+    Variable::output("V", 10, 0, Some("m/s"), "Forward speed u of the aircraft and of the nose gear's swivel point", &[], &["taxiSpeed0"]),
     Variable::output("vLat", 11, 1, Some("m/s"), "Lateral velocity of the swivel point, v + xNose r", &[], &["lateralVelocity0", "yawRate0", "noseGearPosition"]),
     Variable::output("yawRate", 12, 2, Some("rad/s"), "Yaw rate r", &[], &["yawRate0"]),
     Variable::output("Fz", 13, 3, Some("N"), "Static load on the nose wheel", &[], &["mass", "noseGearPosition", "mainGearPosition"]),
@@ -49,13 +51,15 @@ pub static VARIABLES: [Variable; 22] = [
     Variable::parameter("minSpeed", 106, 6, Some("m/s"), D.min_speed, Range::closed(0.01, 10.0), "Lowest speed of the tyres' relaxation rate").fixed(),
     Variable::parameter("lateralVelocity0", 107, 7, Some("m/s"), 0.0, START, "Initial side-slip velocity").fixed(),
     Variable::parameter("yawRate0", 108, 8, Some("rad/s"), 0.0, START, "Initial yaw rate").fixed(),
+    Variable::parameter("taxiSpeed0", 109, 9, Some("m/s"), 10.0, Range::closed(0.0, 100.0), "Forward speed at the start").fixed(),
 ];
 
 /// SI base-unit exponents (kg, m, s, A, K, mol, cd, rad).
 #[rustfmt::skip]
-const UNITS: [(&str, Exponents); 13] = [
+const UNITS: [(&str, Exponents); 14] = [
     ("s", [0, 0, 1, 0, 0, 0, 0, 0]), ("m", [0, 1, 0, 0, 0, 0, 0, 0]),
     ("m/s", [0, 1, -1, 0, 0, 0, 0, 0]), ("m/s2", [0, 1, -2, 0, 0, 0, 0, 0]),
+    ("m/s3", [0, 1, -3, 0, 0, 0, 0, 0]),
     ("rad", [0, 0, 0, 0, 0, 0, 0, 1]), ("rad/s", [0, 0, -1, 0, 0, 0, 0, 1]),
     ("N", [1, 1, -2, 0, 0, 0, 0, 0]), ("N/s", [1, 1, -3, 0, 0, 0, 0, 0]),
     ("N.m", [1, 2, -2, 0, 0, 0, 0, 0]), ("N.m/s", [1, 2, -3, 0, 0, 0, 0, 0]),
@@ -88,7 +92,7 @@ fn params(p: &[f64]) -> AircraftParams {
 fn inputs(u: &[f64]) -> AircraftInputs<f64> {
     let at = |i: usize| u.get(i).copied().unwrap_or(f64::NAN);
     AircraftInputs {
-        speed: at(0),
+        acceleration: at(0),
         gear_force: at(2),
         gear_moment: at(3),
     }
@@ -109,7 +113,7 @@ impl OdeModel for Aircraft {
             default_experiment: [0.0, 10.0, 1e-6, 1e-3],
             units: &UNITS,
             derivative_units: &[
-                ("m/s", "m/s2"),
+                ("m/s2", "m/s3"),
                 ("rad", "rad/s"),
                 ("N", "N/s"),
                 ("N.m", "N.m/s"),
@@ -129,9 +133,10 @@ impl OdeModel for Aircraft {
 
     fn initial_state(p: &[f64], _u: &[f64], x: &mut [f64]) {
         x.fill(0.0);
-        if let (Some(v0), Some(r0)) = (p.get(7), p.get(8)) {
+        if let (Some(v0), Some(r0), Some(u0)) = (p.get(7), p.get(8), p.get(9)) {
             x[LATERAL_VELOCITY] = *v0;
             x[YAW_RATE] = *r0;
+            x[FORWARD_SPEED] = *u0;
         }
     }
 
@@ -148,9 +153,7 @@ impl OdeModel for Aircraft {
             y.fill(f64::NAN);
             return;
         };
-        let aircraft = params(p);
-        let speed = inputs(u).speed;
-        let gear = gear_drive(&aircraft, speed, &state);
+        let gear = gear_drive(&params(p), &state);
         let steering = u.get(1).copied().unwrap_or(f64::NAN);
         y.copy_from_slice(&[
             gear.speed,

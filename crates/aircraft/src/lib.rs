@@ -6,12 +6,14 @@
 //!
 //! Body axes as the gear's (docs/model.md, "The gear on a moving airframe"): x forward, y
 //! to the left, z up; yaw, yaw rate and moments positive counter-clockwise seen from
-//! above. The forward speed u is prescribed (an input: the longitudinal dynamics, thrust
-//! and braking, are not modelled, so the gear's longitudinal force `FxAirframe` does not
-//! act); the aircraft side-slips and yaws under the forces of its two main-gear tyres and
-//! the loads the nose gear passes to it at the swivel point:
+//! above. The forward speed u follows a prescribed acceleration a (an input: the
+//! longitudinal dynamics, thrust and braking, are not modelled, so the gear's
+//! longitudinal force `FxAirframe` does not act); the aircraft side-slips and yaws under
+//! the forces of its two main-gear tyres and the loads the nose gear passes to it at the
+//! swivel point:
 //!
 //! ```text
+//! u̇ = a  (0 while u = 0 and a < 0: the aircraft stops, it does not reverse)
 //! m (v̇ + u r)  = F_L + F_R + F_n              (F_n = FyAirframe, at x_n ahead of the CG)
 //! I_zz ṙ       = x_m (F_L + F_R) + x_n F_n + M_n      (M_n = MzAirframe; x_m < 0, behind)
 //! ψ̇_A = r,   Ẋ = u cos ψ_A − v sin ψ_A,   Ẏ = u sin ψ_A + v cos ψ_A
@@ -41,7 +43,8 @@ pub const EAST: usize = 3;
 pub const NORTH: usize = 4;
 pub const LEFT_TYRE: usize = 5;
 pub const RIGHT_TYRE: usize = 6;
-pub const STATES: usize = 7;
+pub const FORWARD_SPEED: usize = 7;
+pub const STATES: usize = 8;
 /// Names of the states, in slot order.
 pub const STATE_NAMES: [&str; STATES] = [
     "lateralVelocity",
@@ -51,6 +54,7 @@ pub const STATE_NAMES: [&str; STATES] = [
     "y",
     "mainLeftDeflection",
     "mainRightDeflection",
+    "forwardSpeed",
 ];
 
 /// Standard gravity (m/s²).
@@ -144,22 +148,24 @@ impl AircraftParams {
     }
 }
 
-/// What drives the aircraft at one instant: its forward speed, the steering command and
-/// the loads the nose gear passes to it.
+/// What drives the aircraft at one instant: its longitudinal acceleration and the loads
+/// the nose gear passes to it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AircraftInputs<S> {
-    /// u (m/s).
-    pub speed: f64,
+    /// a = u̇ (m/s²).
+    pub acceleration: f64,
     /// FyAirframe (N) and MzAirframe (N·m) of the gear; S so that the coupled system's
     /// linearisation can carry their derivatives.
     pub gear_force: S,
     pub gear_moment: S,
 }
 
-/// The state derivatives.
+/// The state derivatives. The forward speed is prescribed through the acceleration: it
+/// enters as a value, so a linearisation does not perturb it.
 #[inline]
 pub fn rates<S: Scalar>(p: &AircraftParams, u: &AircraftInputs<S>, x: &[S; STATES]) -> [S; STATES] {
     let (v, r, heading) = (x[LATERAL_VELOCITY], x[YAW_RATE], x[HEADING]);
+    let speed = x[FORWARD_SPEED].re();
     let per_deflection = p.main_cornering * p.main_load() / p.main_relaxation;
     let (left, right) = (
         x[LEFT_TYRE] * per_deflection,
@@ -167,22 +173,24 @@ pub fn rates<S: Scalar>(p: &AircraftParams, u: &AircraftInputs<S>, x: &[S; STATE
     );
     let mains = left + right;
     let side = mains + u.gear_force;
-    let v_dot = side / p.mass - r * u.speed;
+    let v_dot = side / p.mass - r * speed;
     let r_dot =
         (mains * p.main_gear_position + u.gear_force * p.nose_gear_position + u.gear_moment)
             / p.yaw_inertia;
     let (sin, cos) = (heading.sin(), heading.cos());
     let axle_slip = v + r * p.main_gear_position;
-    let relaxation = u.speed.abs().max(p.min_speed) / p.main_relaxation;
+    let relaxation = speed.abs().max(p.min_speed) / p.main_relaxation;
+    let stopped = speed <= 0.0 && u.acceleration < 0.0;
     let tyre = |y: S| -axle_slip - y * relaxation;
     [
         v_dot,
         r_dot,
         r,
-        cos * u.speed - v * sin,
-        sin * u.speed + v * cos,
+        cos * speed - v * sin,
+        sin * speed + v * cos,
         tyre(x[LEFT_TYRE]),
         tyre(x[RIGHT_TYRE]),
+        S::constant(if stopped { 0.0 } else { u.acceleration }),
     ]
 }
 
@@ -201,9 +209,9 @@ pub struct GearDrive<S> {
 
 /// The swivel point's motion and the nose-wheel load.
 #[inline]
-pub fn gear_drive<S: Scalar>(p: &AircraftParams, speed: f64, x: &[S; STATES]) -> GearDrive<S> {
+pub fn gear_drive<S: Scalar>(p: &AircraftParams, x: &[S; STATES]) -> GearDrive<S> {
     GearDrive {
-        speed,
+        speed: x[FORWARD_SPEED].re(),
         lateral_velocity: x[LATERAL_VELOCITY] + x[YAW_RATE] * p.nose_gear_position,
         yaw_rate: x[YAW_RATE],
         load: p.nose_load(),
@@ -231,15 +239,23 @@ mod tests {
     fn straight_taxiing_is_an_equilibrium_and_the_path_follows_the_heading() {
         let p = AircraftParams::default();
         let u = AircraftInputs {
-            speed: 20.0,
+            acceleration: 0.0,
             gear_force: 0.0,
             gear_moment: 0.0,
         };
         let heading = 0.3;
         let mut x = [0.0; STATES];
         x[HEADING] = heading;
+        x[FORWARD_SPEED] = 20.0;
         let d = rates(&p, &u, &x);
-        for i in [LATERAL_VELOCITY, YAW_RATE, HEADING, LEFT_TYRE, RIGHT_TYRE] {
+        for i in [
+            LATERAL_VELOCITY,
+            YAW_RATE,
+            HEADING,
+            LEFT_TYRE,
+            RIGHT_TYRE,
+            FORWARD_SPEED,
+        ] {
             assert_eq!(d[i], 0.0, "{}", STATE_NAMES[i]);
         }
         assert!((d[EAST] - 20.0 * heading.cos()).abs() < 1e-14);
@@ -252,11 +268,12 @@ mod tests {
     fn a_nose_gear_side_force_yaws_and_side_slips_the_aircraft() {
         let p = AircraftParams::default();
         let u = AircraftInputs {
-            speed: 15.0,
+            acceleration: 0.0,
             gear_force: 1000.0,
             gear_moment: 250.0,
         };
         let mut x = [0.0; STATES];
+        x[FORWARD_SPEED] = 15.0;
         x[YAW_RATE] = 0.1;
         x[LATERAL_VELOCITY] = 0.2;
         let d = rates(&p, &u, &x);
@@ -267,8 +284,29 @@ mod tests {
         // grows to the right.
         assert!((d[LEFT_TYRE] + (0.2 - 0.0765)).abs() < 1e-15);
         assert_eq!(d[LEFT_TYRE], d[RIGHT_TYRE]);
-        let g = gear_drive(&p, 15.0, &x);
+        let g = gear_drive(&p, &x);
         assert!((g.lateral_velocity - (0.2 + 0.4235)).abs() < 1e-15);
+    }
+
+    /// The forward speed follows the acceleration and stops at 0 instead of reversing.
+    #[test]
+    fn the_forward_speed_follows_the_acceleration_down_to_standstill() {
+        let p = AircraftParams::default();
+        let braking = AircraftInputs {
+            acceleration: -2.0,
+            gear_force: 0.0,
+            gear_moment: 0.0,
+        };
+        let mut x = [0.0; STATES];
+        x[FORWARD_SPEED] = 3.0;
+        assert_eq!(rates(&p, &braking, &x)[FORWARD_SPEED], -2.0);
+        x[FORWARD_SPEED] = 0.0;
+        assert_eq!(rates(&p, &braking, &x)[FORWARD_SPEED], 0.0);
+        let pulling = AircraftInputs {
+            acceleration: 0.5,
+            ..braking
+        };
+        assert_eq!(rates(&p, &pulling, &x)[FORWARD_SPEED], 0.5);
     }
 
     /// Without the nose gear the aircraft on its main tyres alone is a relaxed single-
@@ -277,12 +315,13 @@ mod tests {
     fn the_aircraft_on_its_main_tyres_is_directionally_stable() {
         let p = AircraftParams::default();
         let u = AircraftInputs {
-            speed: 20.0,
+            acceleration: 0.0,
             gear_force: 0.0,
             gear_moment: 0.0,
         };
         let mut x = [0.0; STATES];
         x[LATERAL_VELOCITY] = 0.5;
+        x[FORWARD_SPEED] = 20.0;
         let h = 1e-3;
         for _ in 0..20_000 {
             let k1 = rates(&p, &u, &x);

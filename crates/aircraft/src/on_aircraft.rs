@@ -5,7 +5,8 @@
 //!
 //! States: ψ, ψ̇, y₁ of the gear, then v, r, y_L, y_R of the aircraft (seven). The
 //! heading and the ground position do not act back on the rest (they only integrate
-//! it), so they are left out of the linearisation; the steering is held at 0. Memoryless
+//! it), so they are left out of the linearisation, and the forward speed is the
+//! bifurcation parameter, held; the steering is held at 0. Memoryless
 //! tyres only: the nose tyre's memory (von Schlippe) would need its trace kept against
 //! the swivel point's path, which the coupled equations do not yet do.
 
@@ -77,17 +78,18 @@ impl System for OnAircraft {
             steering_torque: zero,
         };
         let mut a = [zero; STATES];
+        a[crate::FORWARD_SPEED] = S::constant(speed);
         for (k, &slot) in AIRCRAFT_SLOTS.iter().enumerate() {
             a[slot] = x[AIRCRAFT + k];
         }
         let inputs = AircraftInputs {
-            speed,
+            acceleration: 0.0,
             gear_force: loads.fy * x[PSI].cos(),
             gear_moment: airframe_moment_of(p, &held, x[PSI], x[PSI_DOT]),
         };
         let da = aircraft_rates(&self.aircraft, &inputs, &a);
         // The gear under the aircraft's motion at the swivel point.
-        let drive = crate::gear_drive(&self.aircraft, speed, &a);
+        let drive = crate::gear_drive(&self.aircraft, &a);
         let motion = Motion {
             lateral_velocity: drive.lateral_velocity,
             yaw_rate: drive.yaw_rate,
