@@ -13,7 +13,9 @@
 //! Coefficients: Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I*
 //! (2nd ed., 1993), §II.5 and §II.6, and the authors' codes DOPRI5 and DOP853.
 
-/// Number of state components: ψ, ψ̇, y₁ and the travelled distance s.
+/// Number of state components of the gear's simulation: ψ, ψ̇, y₁ and the travelled
+/// distance s. The steps below take any number `M` of components (default `N`), so that
+/// a larger system (the gear on an aircraft) is integrated by the same code.
 pub const N: usize = 4;
 pub type State = [f64; N];
 
@@ -79,19 +81,19 @@ impl Method {
 
 /// The polynomial x(t₀ + θh), θ ∈ [0, 1], of one step, per component.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DenseOutput {
+pub struct DenseOutput<const M: usize = N> {
     pub t0: f64,
     pub h: f64,
-    pub coeff: [DenseCoefficients; N],
+    pub coeff: [DenseCoefficients; M],
 }
 
-impl DenseOutput {
+impl<const M: usize> DenseOutput<M> {
     pub fn component(&self, i: usize, theta: f64) -> f64 {
         eval_dense(&self.coeff[i], theta)
     }
 
-    pub fn state(&self, theta: f64) -> State {
-        let mut x = [0.0; N];
+    pub fn state(&self, theta: f64) -> [f64; M] {
+        let mut x = [0.0; M];
         for (i, xi) in x.iter_mut().enumerate() {
             *xi = self.component(i, theta);
         }
@@ -165,26 +167,26 @@ pub fn eval_dense_slope(r: &DenseCoefficients, theta: f64) -> f64 {
 
 /// Everything one attempted step produced.
 #[derive(Debug, Clone)]
-pub struct StepResult {
+pub struct StepResult<const M: usize = N> {
     pub method: Method,
     pub t0: f64,
     pub h: f64,
-    pub x0: State,
-    pub x_new: State,
+    pub x0: [f64; M],
+    pub x_new: [f64; M],
     /// f(t + h, x_new): the next step's first stage.
-    pub k_new: State,
+    pub k_new: [f64; M],
     /// The propagated solution minus the embedded one of lower order (h included).
-    error_high: State,
+    error_high: [f64; M],
     /// For the 8(5,3) pair, the 3rd-order estimate that guards the 5th-order one.
-    error_low: State,
+    error_low: [f64; M],
     /// Stage derivatives, k[0] = f(t, x); which are used depends on the method.
-    k: [State; 12],
+    k: [[f64; M]; 12],
 }
 
 /// One dense-output coefficient of component i: h Σ dⱼ kⱼ[i]. Always inlined: as a call
 /// per coefficient it was a fifth of a von Schlippe step (callgrind).
 #[inline(always)]
-fn dense_row(h: f64, d: &[f64; 12], stages: &[&State; 12], i: usize) -> f64 {
+fn dense_row<const M: usize>(h: f64, d: &[f64; 12], stages: &[&[f64; M]; 12], i: usize) -> f64 {
     h * d
         .iter()
         .zip(stages.iter())
@@ -192,20 +194,21 @@ fn dense_row(h: f64, d: &[f64; 12], stages: &[&State; 12], i: usize) -> f64 {
         .sum::<f64>()
 }
 
-impl StepResult {
+impl<const M: usize> StepResult<M> {
     /// Scaled error norm of the step: accept when ≤ 1. `weights[i]` is the reciprocal of
-    /// the absolute error allowed in component i (the distance s is not controlled).
-    pub fn error_norm(&self, weights: &[f64; 3]) -> f64 {
+    /// the absolute error allowed in component i; components from `C` on are not
+    /// controlled (the gear's distance s).
+    pub fn error_norm<const C: usize>(&self, weights: &[f64; C]) -> f64 {
         let mut high = 0.0;
         let mut low = 0.0;
-        for i in 0..3 {
+        for i in 0..C {
             let e = self.error_high[i] * weights[i];
             high += e * e;
             let l = self.error_low[i] * weights[i];
             low += l * l;
         }
         match self.method {
-            Method::DormandPrince5 => (high / 3.0).sqrt(),
+            Method::DormandPrince5 => (high / C as f64).sqrt(),
             Method::DormandPrince853 => {
                 // Hairer's combination: the 5th-order estimate, kept honest by the 3rd
                 // when the two disagree (it behaves like an 8th-order error in h).
@@ -213,16 +216,16 @@ impl StepResult {
                 if denominator <= 0.0 {
                     0.0
                 } else {
-                    high / (3.0 * denominator).sqrt()
+                    high / (C as f64 * denominator).sqrt()
                 }
             }
         }
     }
 
     /// The step's continuous extension (for the 8(5,3) pair, three more evaluations).
-    pub fn dense_output<F>(&self, f: &mut F) -> DenseOutput
+    pub fn dense_output<F>(&self, f: &mut F) -> DenseOutput<M>
     where
-        F: FnMut(f64, &State) -> State,
+        F: FnMut(f64, &[f64; M]) -> [f64; M],
     {
         match self.method {
             Method::DormandPrince5 => self.dense_output_5(),
@@ -259,10 +262,10 @@ impl StepResult {
         )
     }
 
-    fn dense_output_5(&self) -> DenseOutput {
+    fn dense_output_5(&self) -> DenseOutput<M> {
         use dp5::*;
         let (h, k) = (self.h, &self.k);
-        let mut coeff = [[0.0; DENSE_TERMS]; N];
+        let mut coeff = [[0.0; DENSE_TERMS]; M];
         for (i, c) in coeff.iter_mut().enumerate() {
             let [x0, diff, r2, r3] = self.hermite(i);
             *c = [
@@ -288,9 +291,9 @@ impl StepResult {
         }
     }
 
-    fn dense_output_853<F>(&self, f: &mut F) -> DenseOutput
+    fn dense_output_853<F>(&self, f: &mut F) -> DenseOutput<M>
     where
-        F: FnMut(f64, &State) -> State,
+        F: FnMut(f64, &[f64; M]) -> [f64; M],
     {
         use dp853::*;
         let (t, h, x) = (self.t0, self.h, &self.x0);
@@ -326,7 +329,7 @@ impl StepResult {
         let stages = [
             &k[0], &k[5], &k[6], &k[7], &k[8], &k[9], &k[10], &k[11], k13, &k14, &k15, &k16,
         ];
-        let mut coeff = [[0.0; DENSE_TERMS]; N];
+        let mut coeff = [[0.0; DENSE_TERMS]; M];
         for (i, c) in coeff.iter_mut().enumerate() {
             let [x0, diff, r2, r3] = self.hermite(i);
             let row = |d: &[f64; 12]| dense_row(h, d, &stages, i);
@@ -339,23 +342,35 @@ impl StepResult {
 /// x + h Σ aⱼ kⱼ, with the last stage (the one just evaluated) added last: everything
 /// else is ready before it, so a stage waits for one multiply and one add, not four.
 #[inline(always)]
-fn combine<const M: usize>(x: &State, h: f64, a: [f64; M], k: [&State; M]) -> State {
-    let mut y = [0.0; N];
-    let newest = h * a[M - 1];
+fn combine<const K: usize, const M: usize>(
+    x: &[f64; M],
+    h: f64,
+    a: [f64; K],
+    k: [&[f64; M]; K],
+) -> [f64; M] {
+    let mut y = [0.0; M];
+    let newest = h * a[K - 1];
     for (i, yi) in y.iter_mut().enumerate() {
         let mut sum = 0.0;
-        for j in 0..M - 1 {
+        for j in 0..K - 1 {
             sum += a[j] * k[j][i];
         }
-        *yi = (x[i] + h * sum) + newest * k[M - 1][i];
+        *yi = (x[i] + h * sum) + newest * k[K - 1][i];
     }
     y
 }
 
 /// One step of `method` from (t, x) of size h, where `k1 = f(t, x)`.
-pub fn step<F>(method: Method, f: &mut F, t: f64, x: &State, k1: &State, h: f64) -> StepResult
+pub fn step<F, const M: usize>(
+    method: Method,
+    f: &mut F,
+    t: f64,
+    x: &[f64; M],
+    k1: &[f64; M],
+    h: f64,
+) -> StepResult<M>
 where
-    F: FnMut(f64, &State) -> State,
+    F: FnMut(f64, &[f64; M]) -> [f64; M],
 {
     match method {
         Method::DormandPrince5 => step_5(f, t, x, k1, h),
@@ -371,9 +386,15 @@ pub fn evaluations_per_step(method: Method) -> u64 {
     }
 }
 
-fn step_5<F>(f: &mut F, t: f64, x: &State, k1: &State, h: f64) -> StepResult
+fn step_5<F, const M: usize>(
+    f: &mut F,
+    t: f64,
+    x: &[f64; M],
+    k1: &[f64; M],
+    h: f64,
+) -> StepResult<M>
 where
-    F: FnMut(f64, &State) -> State,
+    F: FnMut(f64, &[f64; M]) -> [f64; M],
 {
     use dp5::*;
     let k2 = f(t + C2 * h, &combine(x, h, [A21], [k1]));
@@ -390,11 +411,11 @@ where
     );
     let x_new = combine(x, h, [A71, A73, A74, A75, A76], [k1, &k3, &k4, &k5, &k6]);
     let k7 = f(t_new, &x_new);
-    let mut error_high = [0.0; N];
+    let mut error_high = [0.0; M];
     for (i, e) in error_high.iter_mut().enumerate() {
         *e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
     }
-    let mut k = [[0.0; N]; 12];
+    let mut k = [[0.0; M]; 12];
     k[0] = *k1;
     k[1] = k2;
     k[2] = k3;
@@ -409,14 +430,20 @@ where
         x_new,
         k_new: k7,
         error_high,
-        error_low: [0.0; N],
+        error_low: [0.0; M],
         k,
     }
 }
 
-fn step_853<F>(f: &mut F, t: f64, x: &State, k1: &State, h: f64) -> StepResult
+fn step_853<F, const M: usize>(
+    f: &mut F,
+    t: f64,
+    x: &[f64; M],
+    k1: &[f64; M],
+    h: f64,
+) -> StepResult<M>
 where
-    F: FnMut(f64, &State) -> State,
+    F: FnMut(f64, &[f64; M]) -> [f64; M],
 {
     use dp853::*;
     let k2 = f(t + C2 * h, &combine(x, h, [A21], [k1]));
@@ -469,9 +496,9 @@ where
             [k1, &k4, &k5, &k6, &k7, &k8, &k9, &k10, &k11],
         ),
     );
-    let mut increment = [0.0; N];
-    let mut x_new = [0.0; N];
-    for i in 0..N {
+    let mut increment = [0.0; M];
+    let mut x_new = [0.0; M];
+    for i in 0..M {
         increment[i] = B1 * k1[i]
             + B6 * k6[i]
             + B7 * k7[i]
@@ -483,9 +510,9 @@ where
         x_new[i] = x[i] + h * increment[i];
     }
     let k13 = f(t_new, &x_new);
-    let mut error_high = [0.0; N];
-    let mut error_low = [0.0; N];
-    for i in 0..N {
+    let mut error_high = [0.0; M];
+    let mut error_low = [0.0; M];
+    for i in 0..M {
         error_high[i] = h
             * (ER1 * k1[i]
                 + ER6 * k6[i]
