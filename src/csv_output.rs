@@ -65,6 +65,23 @@ impl RowWriter {
     }
 }
 
+/// Writes one row of `values`, each in the shortest form that reads back to it.
+pub fn write_row<W: Write + ?Sized>(
+    out: &mut W,
+    number: &mut zmij::Buffer,
+    values: &[f64],
+) -> io::Result<()> {
+    let mut row = Vec::with_capacity(24 * values.len());
+    for (i, v) in values.iter().enumerate() {
+        if i > 0 {
+            row.push(b',');
+        }
+        row.extend_from_slice(number.format(*v).as_bytes());
+    }
+    row.push(b'\n');
+    out.write_all(&row)
+}
+
 /// Samples handed to the writing thread at a time, and batches in flight: memory is a
 /// few hundred kilobytes whatever the duration.
 const BATCH: usize = 1024;

@@ -4,6 +4,7 @@
 mod bifurcation;
 mod fmu;
 mod hopf;
+mod on_aircraft;
 mod onset_curve;
 mod report;
 mod simulate;

@@ -1,3 +1,4 @@
+use super::on_aircraft::{self, AircraftArgs, TaxiRequest};
 use super::{finite, CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::analysis::plot;
@@ -50,6 +51,42 @@ pub struct SimulateArgs {
     /// airframe (FxAirframe, FyAirframe, MzAirframe).
     #[arg(long = "input", value_name = "NAME=VALUE|NAME=START:END")]
     inputs: Vec<String>,
+    /// The gear under the example aircraft (docs/aircraft.md), gear and aircraft
+    /// integrated as one system: the speed (or ramp) is the aircraft's, the nose-wheel
+    /// load its static one, `--input steeringAngle=VALUE` its steering command. The CSV
+    /// has every state of both and the loads on the airframe.
+    #[arg(long = "on-aircraft", conflicts_with = "load")]
+    on_aircraft: bool,
+    #[command(flatten)]
+    aircraft: AircraftArgs,
+}
+
+/// `--on-aircraft`: the steering command, the one coupling input the pilot sets (the
+/// others are the aircraft's motion).
+fn steering_command(coupling: &Coupling) -> Result<f64, CliError> {
+    let mut steering = 0.0;
+    let mut coupling = *coupling;
+    for (index, name) in COUPLING_NAMES.iter().enumerate() {
+        let Some(ramp) = coupling.ramp_mut(index).copied() else {
+            continue;
+        };
+        let set = ramp.value != 0.0 || ramp.rate != 0.0;
+        match (*name, set) {
+            (_, false) => {}
+            ("steeringAngle", true) if ramp.rate == 0.0 => steering = ramp.value,
+            ("steeringAngle", true) => {
+                return Err(CliError::Usage(
+                    "--on-aircraft takes a constant steering command (--input steeringAngle=VALUE)".into(),
+                ))
+            }
+            (other, true) => {
+                return Err(CliError::Usage(format!(
+                    "--on-aircraft: {other} is the aircraft's, not an input (only --input steeringAngle=VALUE is)"
+                )))
+            }
+        }
+    }
+    Ok(steering)
 }
 
 /// The coupling inputs of `--input`, each a ramp from t = 0 over `duration`.
@@ -138,6 +175,9 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         }
     }
     let coupling = parse_coupling(&args.inputs, args.duration)?;
+    if !args.on_aircraft && !args.aircraft.set.is_empty() {
+        return Err(CliError::Usage("--aircraft needs --on-aircraft".into()));
+    }
     if let Some(path) = &args.plot {
         let ext = path
             .extension()
@@ -149,6 +189,18 @@ pub fn run(args: &SimulateArgs) -> CliResult {
                 path.display()
             )));
         }
+    }
+    if args.on_aircraft {
+        return on_aircraft::simulate(TaxiRequest {
+            gear: params,
+            aircraft: args.aircraft.parameters()?,
+            speed: profile.start_and_rate(args.duration),
+            steering: steering_command(&coupling)?,
+            duration: args.duration,
+            interval: args.output_interval,
+            csv: args.csv.as_deref(),
+            plot: args.plot.as_deref(),
+        });
     }
     // Each sample is written as it is computed, through a buffer: memory stays the same
     // whatever the duration. Written to a temporary file first, so that a failed run

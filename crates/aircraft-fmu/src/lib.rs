@@ -185,5 +185,7 @@ mod tests {
         assert_eq!(D, AircraftParams::default());
         let starts: Vec<f64> = VARIABLES[13..20].iter().map(|v| v.start.unwrap()).collect();
         assert_eq!(params(&starts), AircraftParams::default());
+        let names: Vec<&str> = VARIABLES[13..20].iter().map(|v| v.name).collect();
+        assert_eq!(names, AircraftParams::NAMES);
     }
 }

@@ -32,6 +32,7 @@
 //! angle as commanded.
 
 pub mod on_aircraft;
+pub mod taxi;
 
 use shimmy_core::scalar::Scalar;
 
@@ -121,6 +122,52 @@ impl AircraftParams {
     /// The static load on one main wheel (N).
     pub fn main_load(&self) -> f64 {
         (self.weight() - self.nose_load()) / 2.0
+    }
+
+    /// The parameters' names, as the aircraft's FMU calls them.
+    pub const NAMES: [&'static str; 7] = [
+        "mass",
+        "yawInertia",
+        "noseGearPosition",
+        "mainGearPosition",
+        "mainCornering",
+        "mainRelaxation",
+        "minSpeed",
+    ];
+
+    fn slot(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "mass" => &mut self.mass,
+            "yawInertia" => &mut self.yaw_inertia,
+            "noseGearPosition" => &mut self.nose_gear_position,
+            "mainGearPosition" => &mut self.main_gear_position,
+            "mainCornering" => &mut self.main_cornering,
+            "mainRelaxation" => &mut self.main_relaxation,
+            "minSpeed" => &mut self.min_speed,
+            _ => return None,
+        })
+    }
+
+    /// Sets the parameter of that name; refused (and nothing changed) for an unknown name
+    /// or a value [`AircraftParams::check`] refuses.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let mut changed = *self;
+        let slot = changed.slot(name).ok_or_else(|| {
+            format!(
+                "unknown aircraft parameter '{name}' (one of {})",
+                Self::NAMES.join(", ")
+            )
+        })?;
+        *slot = value;
+        changed.check()?;
+        *self = changed;
+        Ok(())
+    }
+
+    /// The parameter of that name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let mut copy = *self;
+        copy.slot(name).map(|v| *v)
     }
 
     /// Why the parameters cannot be used, if they cannot.
@@ -233,6 +280,26 @@ mod tests {
         );
         assert!((2.0 * p.main_load() + p.nose_load() - p.weight()).abs() < 1e-9);
         assert!(p.check().is_ok());
+    }
+
+    #[test]
+    fn parameters_are_set_by_name_all_or_nothing() {
+        let mut p = AircraftParams::default();
+        p.set("noseGearPosition", 5.0).unwrap();
+        assert_eq!(p.nose_gear_position, 5.0);
+        assert_eq!(p.get("noseGearPosition"), Some(5.0));
+        assert!(p
+            .set("mainGearPosition", 0.5)
+            .unwrap_err()
+            .contains("behind"));
+        assert!(p.set("wingspan", 1.0).unwrap_err().contains("unknown"));
+        assert_eq!(
+            p.main_gear_position,
+            AircraftParams::DEFAULT.main_gear_position
+        );
+        for name in AircraftParams::NAMES {
+            assert!(p.get(name).is_some(), "{name}");
+        }
     }
 
     #[test]

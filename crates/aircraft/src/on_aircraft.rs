@@ -64,50 +64,97 @@ impl System for OnAircraft {
     }
 
     fn rhs<S: LawScalar>(&self, speed: f64, x: &[S], _delayed: &[S], dx: &mut [S]) {
-        let (p, tyre) = (&self.gear, self.tyre.as_ref());
-        let load = self.load();
-        let loads = loads_over(tyre, p, x, load, S::constant(0.0));
-        // The aircraft under the gear's loads at the swivel point (the steering held at 0).
         let zero = S::constant(0.0);
-        let held = Motion {
-            lateral_velocity: zero,
-            yaw_rate: zero,
-            yaw_acceleration: zero,
-            steering_angle: zero,
-            steering_rate: zero,
-            steering_torque: zero,
-        };
         let mut a = [zero; STATES];
         a[crate::FORWARD_SPEED] = S::constant(speed);
         for (k, &slot) in AIRCRAFT_SLOTS.iter().enumerate() {
             a[slot] = x[AIRCRAFT + k];
         }
-        let inputs = AircraftInputs {
-            acceleration: 0.0,
-            gear_force: loads.fy * x[PSI].cos(),
-            gear_moment: airframe_moment_of(p, &held, x[PSI], x[PSI_DOT]),
+        let joined = Joined {
+            gear: &self.gear,
+            tyre: self.tyre.as_ref(),
+            aircraft: &self.aircraft,
         };
-        let da = aircraft_rates(&self.aircraft, &inputs, &a);
-        // The gear under the aircraft's motion at the swivel point.
-        let drive = crate::gear_drive(&self.aircraft, &a);
+        let straight = Controls::default();
+        let (gear, da, _) = joined.rates(&straight, &[x[PSI], x[PSI_DOT], x[Y1]], &a);
+        dx[..AIRCRAFT].copy_from_slice(&gear);
+        for (k, &slot) in AIRCRAFT_SLOTS.iter().enumerate() {
+            dx[AIRCRAFT + k] = da[slot];
+        }
+    }
+}
+
+/// What the pilot sets: the longitudinal acceleration and the steering command (held).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Controls {
+    /// a = u̇ (m/s²).
+    pub acceleration: f64,
+    /// δ, the steering angle at the gear's collar (rad).
+    pub steering: f64,
+}
+
+/// The loads the gear passes to the airframe at the swivel point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AirframeLoads<S> {
+    /// FyAirframe (N).
+    pub force: S,
+    /// MzAirframe (N·m).
+    pub moment: S,
+}
+
+/// The gear hung under the aircraft: the two sets of equations joined at the swivel
+/// point as the two FMUs are joined in a co-simulation, the aircraft's yaw acceleration
+/// reaching the gear within the same instant (which a co-simulation can only hold over a
+/// step). Memoryless nose tyres.
+pub struct Joined<'a> {
+    pub gear: &'a Parameters,
+    pub tyre: &'a dyn TyreModel,
+    pub aircraft: &'a AircraftParams,
+}
+
+impl Joined<'_> {
+    /// The state derivatives of the gear (ψ, ψ̇, y₁) and of the aircraft, and the loads
+    /// on the airframe.
+    #[inline]
+    pub fn rates<S: LawScalar>(
+        &self,
+        controls: &Controls,
+        gear: &[S; 3],
+        aircraft: &[S; STATES],
+    ) -> ([S; 3], [S; STATES], AirframeLoads<S>) {
+        let p = self.gear;
+        let load = self.aircraft.nose_load();
+        let loads = loads_over(self.tyre, p, gear, load, S::constant(0.0));
+        let zero = S::constant(0.0);
+        let held = Motion {
+            lateral_velocity: zero,
+            yaw_rate: zero,
+            yaw_acceleration: zero,
+            steering_angle: S::constant(controls.steering),
+            steering_rate: zero,
+            steering_torque: zero,
+        };
+        let (psi, psi_dot) = (gear[PSI], gear[PSI_DOT]);
+        let on_airframe = AirframeLoads {
+            force: loads.fy * psi.cos(),
+            moment: airframe_moment_of(p, &held, psi, psi_dot),
+        };
+        let inputs = AircraftInputs {
+            acceleration: controls.acceleration,
+            gear_force: on_airframe.force,
+            gear_moment: on_airframe.moment,
+        };
+        let da = aircraft_rates(self.aircraft, &inputs, aircraft);
+        let drive = crate::gear_drive(self.aircraft, aircraft);
         let motion = Motion {
             lateral_velocity: drive.lateral_velocity,
             yaw_rate: drive.yaw_rate,
             yaw_acceleration: da[crate::YAW_RATE],
             ..held
         };
-        let steady = Drive::steady(p, speed, load);
-        let (gear, _) = gear_rates::<S, true>(
-            p,
-            &steady,
-            &motion,
-            &[x[PSI], x[PSI_DOT], x[Y1]],
-            loads.swivel_moment(p.e),
-        );
-        dx[..AIRCRAFT].copy_from_slice(&gear);
-        for (k, &slot) in AIRCRAFT_SLOTS.iter().enumerate() {
-            dx[AIRCRAFT + k] = da[slot];
-        }
+        let steady = Drive::steady(p, drive.speed, load);
+        let (dg, _) = gear_rates::<S, true>(p, &steady, &motion, gear, loads.swivel_moment(p.e));
+        (dg, da, on_airframe)
     }
 }
 

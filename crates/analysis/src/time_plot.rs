@@ -122,6 +122,78 @@ impl RunFigure {
     }
 }
 
+/// A taxi run of the gear on the aircraft: the gear's yaw ψ, the aircraft's yaw rate r
+/// and its lateral deviation from the runway axis against time, the speed on a second
+/// axis, and the time at which the speed passes the onset marked in each panel.
+#[derive(Debug, Clone)]
+pub struct TaxiFigure {
+    psi_deg: Envelope,
+    yaw_rate_deg: Envelope,
+    deviation: Envelope,
+}
+
+impl TaxiFigure {
+    pub fn new(samples: usize) -> Self {
+        TaxiFigure {
+            psi_deg: Envelope::new(samples),
+            yaw_rate_deg: Envelope::new(samples),
+            deviation: Envelope::new(samples),
+        }
+    }
+
+    /// One sample: time (s), ψ (rad), r (rad/s), lateral deviation (m).
+    pub fn push(&mut self, t: f64, psi: f64, yaw_rate: f64, deviation: f64) {
+        self.psi_deg.push(t, psi.to_degrees());
+        self.yaw_rate_deg.push(t, yaw_rate.to_degrees());
+        self.deviation.push(t, deviation);
+    }
+
+    /// The three panels. `speed = (V at t = 0, dV/dt)`; `onset = (time, label)` marks
+    /// when the speed passes the onset.
+    pub fn panels(self, title: &str, speed: (f64, f64), onset: Option<(f64, &str)>) -> Vec<Panel> {
+        let signals = [
+            (
+                format!("Nose-gear yaw ψ: {title}"),
+                "gear yaw ψ (deg)",
+                self.psi_deg,
+            ),
+            (
+                "Aircraft yaw rate r".to_string(),
+                "yaw rate r (deg/s)",
+                self.yaw_rate_deg,
+            ),
+            (
+                "Lateral deviation from the runway axis".to_string(),
+                "deviation y (m)",
+                self.deviation,
+            ),
+        ];
+        let mut panels = Vec::new();
+        for (k, (heading, label, envelope)) in signals.into_iter().enumerate() {
+            let mut panel = Panel::new(&heading, "time t (s)", label);
+            let points = envelope.finish();
+            let (low, high) = points
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                    (l.min(p.1), h.max(p.1))
+                });
+            panel.add("", points, LineStyle::Thin, k);
+            if let Some((t, name)) = onset.filter(|_| low < high) {
+                panel.add(name, vec![(t, low), (t, high)], LineStyle::Dashed, 6);
+            }
+            if k == 0 && speed.1 != 0.0 {
+                panel.top_axis = Some(TopAxis {
+                    label: "forward speed V (m/s)".into(),
+                    scale: speed.1,
+                    offset: speed.0,
+                });
+            }
+            panels.push(panel);
+        }
+        panels
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -158,6 +158,31 @@ macro_rules! law_scalar {
 law_scalar!(Dual64, law_dual, front_dual);
 law_scalar!(HyperHyperDual64, law_hyper, front_hyper);
 
+/// Plain numbers through the dual law's values: a system integrated from the analysis's
+/// equations (the gear on an aircraft, as one system) evaluates the same law the
+/// analysis differentiates.
+impl LawScalar for f64 {
+    fn law(tyre: &dyn TyreModel, p: &Parameters, x: &LawInputs<f64>, regime: Regime) -> TyreLoads {
+        let c = Dual64::constant;
+        let dual = LawInputs {
+            psi: c(x.psi),
+            psi_dot: c(x.psi_dot),
+            y1: c(x.y1),
+            fz: c(x.fz),
+            delayed_front: c(x.delayed_front),
+        };
+        let loads = tyre.law_dual(p, &dual, regime);
+        TyreLoads {
+            fy: loads.fy.re(),
+            mz: loads.mz.re(),
+        }
+    }
+    fn front(tyre: &dyn TyreModel, p: &Parameters, psi: f64, y1: f64) -> f64 {
+        tyre.front_dual(p, Dual64::constant(psi), Dual64::constant(y1))
+            .re()
+    }
+}
+
 /// The tyre's loads over the scalar at the gear state `x` = (ψ, ψ̇, y₁, …) under the
 /// load `fz`, with the front contact's position one delay ago `delayed_front` (0 for a
 /// memoryless tyre): the law's branch from the values, its derivatives from the scalar.
