@@ -29,10 +29,10 @@ const START: Range = Range::closed(-10.0, 10.0);
 /// forward speed as an input, before it became a state driven by `acceleration`).
 #[rustfmt::skip]
 pub static VARIABLES: [Variable; 23] = [
-    Variable::input("acceleration", 4, 0, Some("m/s2"), 0.0, Range::closed(-10.0, 10.0), "Longitudinal acceleration du/dt of the aircraft (prescribed; the aircraft stops at u = 0, it does not reverse)"),
     Variable::input("steeringCommand", 1, 1, Some("rad"), 0.0, Range::closed(-1.0, 1.0), "Nose-wheel steering command, relative to the airframe"),
     Variable::input("FyAirframe", 2, 2, Some("N"), 0.0, Range::closed(-1e7, 1e7), "The nose gear's lateral force on the airframe at its swivel point"),
     Variable::input("MzAirframe", 3, 3, Some("N.m"), 0.0, Range::closed(-1e8, 1e8), "The nose gear's yaw moment on the airframe"),
+    Variable::input("acceleration", 4, 0, Some("m/s2"), 0.0, Range::closed(-10.0, 10.0), "Longitudinal acceleration du/dt of the aircraft (prescribed; the aircraft stops at u = 0, it does not reverse)"),
     Variable::output("V", 10, 0, Some("m/s"), "Forward speed u of the aircraft and of the nose gear's swivel point", &[], &["taxiSpeed0"]),
     Variable::output("vLat", 11, 1, Some("m/s"), "Lateral velocity of the swivel point, v + xNose r", &[], &["lateralVelocity0", "yawRate0", "noseGearPosition"]),
     Variable::output("yawRate", 12, 2, Some("rad/s"), "Yaw rate r", &[], &["yawRate0"]),

@@ -455,6 +455,7 @@ pub(crate) fn to_xml_named(md: &impl Serialize, root: &str) -> Result<String, St
 pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
     let info = M::info();
     let vars = M::variables();
+    crate::variables::check_table(vars)?;
     let unit_definitions =
         unit_definitions(&info, vars.iter().map(|v| (v.name, v.unit, v.display_unit)))?;
     let mut outputs = Vec::new();

@@ -221,6 +221,25 @@ pub fn find(table: &'static [Variable], vr: u32) -> Option<&'static Variable> {
     }
 }
 
+/// Why a table cannot serve [`find`], if it cannot: its value references must rise
+/// strictly from row to row (the lookup is a binary search), and its names be unique.
+pub fn check_table(table: &[Variable]) -> Result<(), String> {
+    for pair in table.windows(2) {
+        if pair[1].vr <= pair[0].vr {
+            return Err(format!(
+                "the variable table is not in rising value-reference order: '{}' ({}) follows '{}' ({}), so '{}' could not be found by its value reference",
+                pair[1].name, pair[1].vr, pair[0].name, pair[0].vr, pair[1].name
+            ));
+        }
+    }
+    for (i, v) in table.iter().enumerate() {
+        if table[..i].iter().any(|w| w.name == v.name) {
+            return Err(format!("the variable '{}' is in the table twice", v.name));
+        }
+    }
+    Ok(())
+}
+
 /// The row named `name`.
 pub fn find_by_name(table: &'static [Variable], name: &str) -> Option<&'static Variable> {
     table.iter().find(|v| v.name == name)
@@ -283,4 +302,23 @@ pub fn table_guid(identifier: &str, table: &[Variable]) -> String {
         (b >> 48) as u16,
         b & 0xffff_ffff_ffff
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(name: &'static str, vr: u32) -> Variable {
+        Variable::input(name, vr, 0, None, 0.0, Range::closed(0.0, 1.0), "")
+    }
+
+    #[test]
+    fn a_table_out_of_value_reference_order_or_with_a_name_twice_is_refused() {
+        assert!(check_table(&[input("a", 1), input("b", 2), input("c", 7)]).is_ok());
+        let unsorted = check_table(&[input("late", 4), input("a", 1), input("b", 2)]);
+        assert!(unsorted.unwrap_err().contains("'a' (1) follows 'late' (4)"));
+        assert!(check_table(&[input("a", 1), input("b", 1)]).is_err());
+        let twice = check_table(&[input("a", 1), input("a", 2)]);
+        assert!(twice.unwrap_err().contains("'a' is in the table twice"));
+    }
 }

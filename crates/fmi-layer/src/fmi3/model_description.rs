@@ -168,6 +168,7 @@ pub fn derivative_unit<M: FmuModel>(
 pub fn model_description_xml_of<M: FmuModel>() -> Result<String, String> {
     let info = M::info();
     let vars = M::variables();
+    crate::variables::check_table(vars)?;
     let from = time_vr::<M>();
     if let Some(v) = vars.iter().find(|v| v.vr >= from) {
         return Err(format!(
