@@ -77,6 +77,35 @@ pub struct Coupling {
     pub steering_torque: Ramp,
 }
 
+/// How much ψ̇ jumps when the airframe's yaw rate or the steering angle jumps from `before`
+/// to `after` at one instant (a master holds its inputs over a communication step and
+/// gives no derivatives, so each new value is a jump). ψ is the gear's yaw relative to
+/// the airframe, and a jump is an impulse in its yaw equation: integrated across it,
+/// I_z (Δψ̇ + Δr) = c Δδ, so the wheel keeps its yaw rate over the ground but for what
+/// the damper passes on. Without it a co-simulation would converge, as its step
+/// shrinks, to a gear that never feels the airframe's yaw acceleration. Jumps within
+/// rounding of the values (an input ramped by its derivative and then set to where the
+/// ramp had got to) are none.
+pub fn yaw_rate_jump(p: &Parameters, before: &Coupling, after: &Coupling) -> f64 {
+    let jump = |a: Ramp, b: Ramp| {
+        let d = b.value - a.value;
+        if d.abs() <= 4.0 * f64::EPSILON * a.value.abs().max(b.value.abs()) {
+            0.0
+        } else {
+            d
+        }
+    };
+    let (r, delta) = (
+        jump(before.yaw_rate, after.yaw_rate),
+        jump(before.steering_angle, after.steering_angle),
+    );
+    if r == 0.0 && delta == 0.0 {
+        0.0
+    } else {
+        delta * p.c / p.iz - r
+    }
+}
+
 /// The coupling inputs' names as users see them (INTERFACE.md), in [`Coupling::ramps`]
 /// order.
 pub const COUPLING_NAMES: [&str; 4] = ["vLat", "yawRate", "steeringAngle", "steeringTorque"];

@@ -367,6 +367,10 @@ impl Simulation {
             self.k1 = None;
             let s = self.x[DISTANCE];
             self.tyre.note_discontinuity(&self.params, s);
+            let jump = model::yaw_rate_jump(&self.params, &continued.coupling, &new.coupling);
+            if jump != 0.0 {
+                self.x[PSI_DOT] += jump;
+            }
         }
         self.inputs = new;
     }

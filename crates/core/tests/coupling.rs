@@ -233,3 +233,98 @@ fn the_airframe_forces_are_the_side_force_turned_through_psi() {
         assert!(((fx * fx + fy * fy).sqrt() - o.fy.abs()).abs() <= 1e-12 * o.fy.abs());
     }
 }
+
+/// A jump of the airframe's yaw rate Δr and of the steering angle Δδ between two steps
+/// (a master holding its inputs, no derivatives) is an impulse in the yaw equation:
+/// integrated across it, I_z (Δψ̇ + Δr) = c Δδ. ψ and y₁ do not jump.
+#[test]
+fn a_jump_of_the_yaw_rate_or_the_steering_keeps_the_wheels_momentum() {
+    for tyre in TyreKind::all() {
+        let p = Parameters {
+            tyre,
+            psi0: 0.01,
+            ..Parameters::default()
+        };
+        let (c, iz) = (p.c, p.iz);
+        let mut sim = coupled(p, FZ, Coupling::default());
+        sim.advance_to(0.013).unwrap();
+        let before = sim.state();
+        let jumped = Coupling {
+            yaw_rate: Ramp {
+                value: 0.2,
+                rate: 0.0,
+            },
+            steering_angle: Ramp {
+                value: 0.05,
+                rate: 0.0,
+            },
+            ..Coupling::default()
+        };
+        sim.set_coupling(jumped);
+        let after = sim.state();
+        let expected = before[PSI_DOT] - 0.2 + c * 0.05 / iz;
+        assert!(
+            (after[PSI_DOT] - expected).abs() <= 1e-15 * expected.abs().max(1.0),
+            "{tyre:?}: {} vs {expected}",
+            after[PSI_DOT]
+        );
+        assert_eq!(after[PSI], before[PSI]);
+        assert_eq!(after[Y1], before[Y1]);
+        // Setting the same values again is no jump.
+        sim.set_coupling(jumped);
+        assert_eq!(sim.state(), after);
+    }
+}
+
+/// An airframe yawing at r(t) = r₁ sin(ω t), given to the gear as a master would (the
+/// value at each communication point, held, no derivative), converges at first order
+/// in the step to the gear given r continuous (ramps through the values at the ends of
+/// each step, 16 per step of 0.1 ms, their slopes the derivative): without the jumps'
+/// impulse it would converge to a gear that never feels ṙ.
+#[test]
+fn a_held_yaw_rate_converges_to_the_exact_one_at_first_order() {
+    let p = Parameters {
+        psi0: 0.0,
+        ..Parameters::default()
+    };
+    let (r1, omega) = (0.05, 2.0 * std::f64::consts::PI * 5.0);
+    let r = |t: f64| r1 * (omega * t).sin();
+    let end = 0.4;
+    let run = |h: f64, exact: bool| -> f64 {
+        let mut sim = coupled(p.clone(), FZ, Coupling::default());
+        let n = (end / h).round() as usize;
+        for k in 0..n {
+            let t = k as f64 * h;
+            // Exact: the input as a ramp through both ends of the step, refined 16-fold.
+            let substeps = if exact { 16 } else { 1 };
+            for j in 0..substeps {
+                let t0 = t + h * j as f64 / substeps as f64;
+                let t1 = t0 + h / substeps as f64;
+                let rate = if exact {
+                    (r(t1) - r(t0)) / (t1 - t0)
+                } else {
+                    0.0
+                };
+                sim.set_coupling(Coupling {
+                    yaw_rate: Ramp { value: r(t0), rate },
+                    ..Coupling::default()
+                });
+                sim.advance_to(t1).unwrap();
+            }
+        }
+        sim.state()[PSI]
+    };
+    let reference = run(1e-4, true);
+    let errors: Vec<f64> = [4e-3, 2e-3, 1e-3]
+        .iter()
+        .map(|&h| (run(h, false) - reference).abs())
+        .collect();
+    assert!(
+        reference.abs() > 1e-4,
+        "the airframe turns the gear: {reference}"
+    );
+    for pair in errors.windows(2) {
+        let ratio = pair[0] / pair[1];
+        assert!((1.6..2.6).contains(&ratio), "{errors:?}");
+    }
+}
