@@ -1,9 +1,9 @@
+use super::on_aircraft::AircraftArgs;
 use super::{CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::onset::{hopf_points, unstable_roots, DEFAULT_SCAN};
 use nose_gear_shimmy::time_history::DEFAULT_LOAD;
 use shimmy_aircraft::on_aircraft::hopf_points_on_aircraft;
-use shimmy_aircraft::AircraftParams;
 
 #[derive(Args)]
 pub struct HopfArgs {
@@ -25,12 +25,14 @@ pub struct HopfArgs {
     /// the onset on a rigid mount at the aircraft's nose-wheel load.
     #[arg(long = "on-aircraft", conflicts_with = "load")]
     on_aircraft: bool,
+    #[command(flatten)]
+    aircraft: AircraftArgs,
 }
 
 /// `--on-aircraft`: the Hopf points of the coupled system and of the rigid mount.
 fn on_aircraft(args: &HopfArgs) -> CliResult {
     let p = args.model.parameters()?;
-    let aircraft = AircraftParams::default();
+    let aircraft = args.aircraft.parameters()?;
     let range = (args.from, args.to);
     let coupled = hopf_points_on_aircraft(&p, &aircraft, range)
         .map_err(|e| CliError::Usage(e.to_string()))?;
@@ -86,6 +88,9 @@ fn on_aircraft(args: &HopfArgs) -> CliResult {
 pub fn run(args: &HopfArgs) -> CliResult {
     if args.on_aircraft {
         return on_aircraft(args);
+    }
+    if !args.aircraft.assignments.is_empty() {
+        return Err(CliError::Usage("--aircraft needs --on-aircraft".into()));
     }
     let p = args.model.parameters()?;
     let points = hopf_points(&p, args.load, (args.from, args.to))

@@ -22,14 +22,14 @@ pub struct AircraftArgs {
         value_name = "NAME=VALUE",
         allow_hyphen_values = true
     )]
-    pub set: Vec<String>,
+    pub assignments: Vec<String>,
 }
 
 impl AircraftArgs {
     /// The example aircraft's parameters: the defaults, then each `--aircraft` in order.
     pub fn parameters(&self) -> Result<AircraftParams, CliError> {
         let mut p = AircraftParams::default();
-        for text in &self.set {
+        for text in &self.assignments {
             let (name, value) = text.split_once('=').ok_or_else(|| {
                 CliError::Usage(format!("--aircraft '{text}' must be NAME=VALUE"))
             })?;
@@ -148,6 +148,135 @@ pub fn simulate(request: TaxiRequest) -> CliResult {
             300,
         )
         .map_err(|e| CliError::Failed(e.to_string()))?;
+        eprintln!("plot written to {}", path.display());
+    }
+    Ok(())
+}
+
+/// What `onset-curve --on-aircraft` was asked for.
+pub struct OnsetCurveRequest<'a> {
+    pub gear: Parameters,
+    pub aircraft: AircraftParams,
+    /// The aircraft parameter varied, by its FMU name.
+    pub param: &'a str,
+    pub values: (f64, f64),
+    pub points: usize,
+    pub speeds: (f64, f64),
+    pub csv: Option<&'a Path>,
+    pub plot: Option<&'a Path>,
+}
+
+/// The onset on the aircraft against one of its parameters, beside the onset on a rigid
+/// mount at the same nose-wheel load (which the parameter may move): an exact Hopf
+/// point at each value.
+pub fn onset_curve(request: OnsetCurveRequest) -> CliResult {
+    use nose_gear_shimmy::analysis::plot::{LegendAt, LineStyle, Panel};
+    use nose_gear_shimmy::onset::hopf_points;
+    let (from, to) = request.values;
+    let mut rows: Vec<[f64; 6]> = Vec::with_capacity(request.points);
+    for k in 0..request.points {
+        let value = from + (to - from) * k as f64 / (request.points - 1) as f64;
+        let mut aircraft = request.aircraft;
+        aircraft
+            .set(request.param, value)
+            .map_err(|e| CliError::Usage(format!("--param {}: {e}", request.param)))?;
+        let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+        let coupled = hopf_points_on_aircraft(&request.gear, &aircraft, request.speeds)
+            .map_err(|e| CliError::Usage(e.to_string()))?;
+        let rigid = hopf_points(&request.gear, aircraft.nose_load(), request.speeds)
+            .map_err(|e| CliError::Usage(e.to_string()))?;
+        let on = coupled.iter().find(|h| h.growth_rate_slope > 0.0);
+        let off = rigid.iter().find(|h| h.destabilising());
+        rows.push([
+            value,
+            on.map_or(f64::NAN, |h| h.speed),
+            on.map_or(f64::NAN, |h| hz(h.omega)),
+            aircraft.nose_load(),
+            off.map_or(f64::NAN, |h| h.speed),
+            off.map_or(f64::NAN, |h| hz(h.omega)),
+        ]);
+    }
+    let header = format!(
+        "{},onset_on_aircraft,frequency_on_aircraft_hz,nose_load,onset_rigid_mount,frequency_rigid_mount_hz",
+        request.param
+    );
+    let write = |out: &mut dyn Write| -> std::io::Result<()> {
+        writeln!(out, "{header}")?;
+        let mut number = zmij::Buffer::new();
+        for row in &rows {
+            write_row(out, &mut number, row)?;
+        }
+        out.flush()
+    };
+    let failed = |e: std::io::Error| CliError::Failed(format!("cannot write output: {e}"));
+    match request.csv {
+        Some(path) => {
+            let file = std::fs::File::create(path)
+                .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
+            write(&mut BufWriter::new(file)).map_err(failed)?;
+        }
+        None => write(&mut BufWriter::new(std::io::stdout().lock())).map_err(failed)?,
+    }
+    if let Some(path) = request.plot {
+        let series = |column: usize| -> Vec<(f64, f64)> {
+            rows.iter()
+                .filter(|r| r[column].is_finite())
+                .map(|r| (r[0], r[column]))
+                .collect()
+        };
+        let label = format!("aircraft parameter {} (SI units)", request.param);
+        // Each panel's axis spans its data: the airframe moves the onset by per cent.
+        let span = |columns: [usize; 2]| {
+            let values = rows
+                .iter()
+                .flat_map(|r| columns.map(|c| r[c]))
+                .filter(|v| v.is_finite());
+            let (low, high) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(v), h.max(v))
+            });
+            let pad = 0.1 * (high - low).max(1e-3 * high.abs());
+            (low < high).then_some((low - pad, high + 3.0 * pad))
+        };
+        let mut speed = Panel::new(
+            &format!(
+                "Shimmy onset on the example aircraft against {} ({} tyre)",
+                request.param, request.gear.tyre
+            ),
+            &label,
+            "shimmy onset speed V (m/s)",
+        );
+        speed.legend = LegendAt::LowerRight;
+        speed.y_range = span([1, 4]);
+        speed.add("on the aircraft", series(1), LineStyle::Solid, 0);
+        speed.add(
+            "on a rigid mount, at the same nose-wheel load",
+            series(4),
+            LineStyle::Dashed,
+            1,
+        );
+        // The aircraft as given, when the range holds it.
+        if let (Some(value), Ok(given)) = (
+            request.aircraft.get(request.param),
+            hopf_points_on_aircraft(&request.gear, &request.aircraft, request.speeds),
+        ) {
+            if let Some(h) = given.iter().find(|h| h.growth_rate_slope > 0.0) {
+                if (from.min(to)..=from.max(to)).contains(&value) {
+                    speed.add(
+                        &format!("this aircraft, {} = {value}", request.param),
+                        vec![(value, h.speed)],
+                        LineStyle::Markers,
+                        6,
+                    );
+                }
+            }
+        }
+        let mut frequency = Panel::new("Shimmy frequency at the onset", &label, "frequency (Hz)");
+        frequency.legend = LegendAt::UpperRight;
+        frequency.y_range = span([2, 5]);
+        frequency.add("on the aircraft", series(2), LineStyle::Solid, 0);
+        frequency.add("on a rigid mount", series(5), LineStyle::Dashed, 1);
+        plot::save(path, None, &[speed, frequency], 1100, 420)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
         eprintln!("plot written to {}", path.display());
     }
     Ok(())

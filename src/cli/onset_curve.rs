@@ -1,3 +1,4 @@
+use super::on_aircraft::{self, AircraftArgs, OnsetCurveRequest};
 use super::{finite, CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::analysis::onset_curve::onset_curve;
@@ -40,6 +41,14 @@ pub struct OnsetCurveArgs {
     /// Write a plot (.svg or .png).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// The onset of the gear under the example aircraft (docs/aircraft.md) against one
+    /// of the aircraft's parameters (--param noseGearPosition, yawInertia, …), beside the
+    /// onset on a rigid mount at the same nose-wheel load; --points values, evenly
+    /// spaced.
+    #[arg(long = "on-aircraft", conflicts_with = "load")]
+    on_aircraft: bool,
+    #[command(flatten)]
+    aircraft: AircraftArgs,
 }
 
 fn to_cli(e: AnalysisError) -> CliError {
@@ -62,6 +71,21 @@ pub fn run(args: &OnsetCurveArgs) -> CliResult {
     }
     if let Some(path) = &args.plot {
         super::check_plot_path(path)?;
+    }
+    if args.on_aircraft {
+        return on_aircraft::onset_curve(OnsetCurveRequest {
+            gear: p,
+            aircraft: args.aircraft.parameters()?,
+            param: &args.param,
+            values: (from, to),
+            points: args.points,
+            speeds: (args.speed_from, args.speed_to),
+            csv: args.csv.as_deref(),
+            plot: args.plot.as_deref(),
+        });
+    }
+    if !args.aircraft.assignments.is_empty() {
+        return Err(CliError::Usage("--aircraft needs --on-aircraft".into()));
     }
     let started = Instant::now();
     let spinner = indicatif::ProgressBar::new_spinner();

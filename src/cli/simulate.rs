@@ -175,7 +175,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         }
     }
     let coupling = parse_coupling(&args.inputs, args.duration)?;
-    if !args.on_aircraft && !args.aircraft.set.is_empty() {
+    if !args.on_aircraft && !args.aircraft.assignments.is_empty() {
         return Err(CliError::Usage("--aircraft needs --on-aircraft".into()));
     }
     if let Some(path) = &args.plot {

@@ -167,3 +167,42 @@ fn the_linearisation_is_the_hand_assembled_matrix() {
         }
     }
 }
+
+/// An aircraft a billion times heavier, with its main gear moved towards the CG so that
+/// the nose-wheel load stays the default, is a rigid mount: the onset on it is the
+/// rigid mount's from the gear's own three-state analysis (a different path through the
+/// code), and a lighter yaw inertia moves the onset down (the trend the figure of
+/// docs/aircraft.md draws).
+#[test]
+fn on_an_immovable_aircraft_the_onset_is_the_rigid_mounts() {
+    let p = Parameters::default();
+    let normal = AircraftParams::default();
+    let load = normal.nose_load();
+    let mut heavy = normal;
+    heavy.mass *= 1e9;
+    heavy.yaw_inertia *= 1e9;
+    heavy.main_gear_position = -heavy.nose_gear_position * load / (heavy.weight() - load);
+    assert!((heavy.nose_load() / load - 1.0).abs() < 1e-9);
+    let range = (1.0, 150.0);
+    let first = |points: Vec<shimmy_core::hopf::Crossing>| {
+        points
+            .into_iter()
+            .find(|h| h.growth_rate_slope > 0.0)
+            .unwrap()
+    };
+    let on_heavy = first(hopf_points_on_aircraft(&p, &heavy, range).unwrap());
+    let rigid = onset::hopf_points(&p, heavy.nose_load(), range).unwrap();
+    let rigid = rigid.iter().find(|h| h.destabilising()).unwrap();
+    assert!(
+        (on_heavy.speed - rigid.speed).abs() < 1e-6,
+        "{} vs {}",
+        on_heavy.speed,
+        rigid.speed
+    );
+    assert!((on_heavy.omega - rigid.omega).abs() < 1e-6);
+    let on_normal = first(hopf_points_on_aircraft(&p, &normal, range).unwrap());
+    let mut light = normal;
+    light.yaw_inertia /= 4.0;
+    let on_light = first(hopf_points_on_aircraft(&p, &light, range).unwrap());
+    assert!(on_light.speed < on_normal.speed && on_normal.speed < rigid.speed);
+}

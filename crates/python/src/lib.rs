@@ -19,6 +19,9 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyDict, PyList, PyString};
+use shimmy_aircraft::on_aircraft::Controls;
+use shimmy_aircraft::taxi::TaxiRun;
+use shimmy_aircraft::AircraftParams;
 use shimmy_analysis::branch::{bifurcation_diagram, Options};
 use shimmy_analysis::onset_curve::onset_curve as continue_onset;
 use shimmy_analysis::output::{diagram_csv, onset_csv, sweep_csv};
@@ -403,6 +406,72 @@ fn simulate<'py>(
         })?;
         drop(c);
         out.set_item(name, array)?;
+    }
+    Ok(out)
+}
+
+/// The taxi run of the gear on the example aircraft as one system, as `shimmy simulate
+/// --on-aircraft`: `{name: bytearray of native-endian doubles}` for time, every state
+/// of gear and aircraft, and the loads on the airframe.
+#[pyfunction]
+#[pyo3(signature = (tyre, set, aircraft, speed, rate, steering, duration, output_interval))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_on_aircraft<'py>(
+    py: Python<'py>,
+    tyre: &Bound<'py, PyAny>,
+    set: Vec<(String, Bound<'py, PyAny>)>,
+    aircraft: Vec<(String, f64)>,
+    speed: f64,
+    rate: f64,
+    steering: f64,
+    duration: f64,
+    output_interval: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let aliases = &SIMULATE_ALIASES;
+    let gear = parameters(tyre, &set)?;
+    let mut airframe = AircraftParams::default();
+    for (name, value) in &aircraft {
+        airframe
+            .set(name, *value)
+            .map_err(|e| usage(format!("aircraft: {e}"), aliases))?;
+    }
+    if duration.is_finite() && output_interval.is_finite() && output_interval > 0.0 {
+        let n = sample_count(duration, output_interval);
+        if n > MAX_SAMPLES {
+            return Err(usage(
+                format!("duration {duration} s at output_interval {output_interval} s gives {n} samples, more than {MAX_SAMPLES}: use a longer output_interval"),
+                aliases,
+            ));
+        }
+    }
+    let run = TaxiRun {
+        gear,
+        aircraft: airframe,
+        taxi_speed0: speed,
+        lateral_velocity0: 0.0,
+        yaw_rate0: 0.0,
+        controls: Controls {
+            acceleration: rate,
+            steering,
+        },
+    };
+    let history =
+        compute(py, || run.simulate(duration, output_interval))?.map_err(|e| usage(e, aliases))?;
+    let out = PyDict::new(py);
+    let column = |values: Vec<f64>| {
+        PyByteArray::new_with(py, values.len() * 8, |buf| {
+            for (chunk, v) in buf.chunks_exact_mut(8).zip(&values) {
+                chunk.copy_from_slice(&v.to_ne_bytes());
+            }
+            Ok(())
+        })
+    };
+    out.set_item("time", column(history.times.clone())?)?;
+    for (i, name) in TaxiRun::state_names().iter().enumerate() {
+        out.set_item(*name, column(history.column(i))?)?;
+    }
+    for (i, name) in ["FyAirframe", "MzAirframe"].iter().enumerate() {
+        out.set_item(*name, column(history.loads.iter().map(|l| l[i]).collect())?)?;
     }
     Ok(out)
 }
@@ -1072,6 +1141,7 @@ fn parameter_table(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ComputationError", m.py().get_type::<ComputationError>())?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_on_aircraft, m)?)?;
     m.add_function(wrap_pyfunction!(hopf, m)?)?;
     m.add_function(wrap_pyfunction!(bifurcation, m)?)?;
     m.add_function(wrap_pyfunction!(onset_curve, m)?)?;

@@ -29,6 +29,7 @@ pandas is installed) or as the command line's CSV text, byte for byte (``output=
 
 from __future__ import annotations
 
+import math
 import os
 from typing import Any, Dict, Iterable, List, Literal, Mapping, Optional, Sequence, Tuple, Union
 
@@ -187,6 +188,8 @@ def simulate(
     set: Settings = None,
     inputs: Optional[Mapping[str, Union[float, Tuple[float, float]]]] = None,
     output: Literal["dict", "frame"] = "dict",
+    on_aircraft: bool = False,
+    aircraft: Optional[Mapping[str, float]] = None,
 ):
     """Time history of the gear, as ``shimmy simulate``.
 
@@ -209,12 +212,23 @@ def simulate(
             ``steeringTorque`` N m) a constant, or ``(start, end)`` linear over the
             duration, e.g. ``{"vLat": 0.3, "steeringAngle": (0.0, 0.1)}``.
         output: ``"dict"``: ``{column: numpy.ndarray}``; ``"frame"``: a pandas DataFrame.
+        on_aircraft: the gear under the example aircraft, gear and aircraft integrated
+            as one system (``shimmy simulate --on-aircraft``, the monolithic reference
+            of the taxi co-simulation): the speed or ramp is the aircraft's, the load
+            its static nose-wheel load (``load`` must stay at its default), and
+            ``inputs`` may only hold a constant ``steeringAngle``, the steering command.
+        aircraft: with ``on_aircraft``, the aircraft's parameters by FMU name, e.g.
+            ``{"yawInertia": 20000.0}``.
 
     Returns:
         The columns ``time`` (s), ``psi`` (rad), ``psiDot`` (rad/s), ``y`` (m),
         ``alpha`` (rad), ``Fy`` (N), ``Mz`` (N m), float64, equal to the command line's
         CSV numbers bit for bit; with ``inputs``, also ``FxAirframe``, ``FyAirframe``
-        (N) and ``MzAirframe`` (N m), the gear's loads on the airframe.
+        (N) and ``MzAirframe`` (N m), the gear's loads on the airframe. With
+        ``on_aircraft``, the columns of ``shimmy simulate --on-aircraft``: ``time``, the
+        gear's ``psi``, ``psiDot``, ``y1``, the aircraft's ``lateralVelocity``,
+        ``yawRate``, ``heading``, ``x``, ``y`` (lateral deviation), ``V`` and its main
+        tyres' deflections, and ``FyAirframe``, ``MzAirframe``.
 
     Raises:
         ValueError: a parameter or option out of its range (the message names it and
@@ -226,6 +240,12 @@ def simulate(
     if speed_ramp is not None:
         v0, v1 = speed_ramp
         ramp = (_num("speed_ramp", v0), _num("speed_ramp", v1))
+    if on_aircraft:
+        columns = _simulate_on_aircraft(speed, ramp, duration, load, psi0_deg,
+                                        output_interval, tyre, set, inputs, aircraft)
+        return _frame(columns) if output == "frame" else columns
+    if aircraft:
+        raise ValueError("aircraft= needs on_aircraft=True")
     coupling = []
     for name, value in (inputs or {}).items():
         if isinstance(value, tuple):
@@ -246,6 +266,33 @@ def simulate(
     )
     columns = {name: np.frombuffer(data, dtype=np.float64) for name, data in raw.items()}
     return _frame(columns) if output == "frame" else columns
+
+
+def _simulate_on_aircraft(speed, ramp, duration, load, psi0_deg, output_interval, tyre, set,
+                          inputs, aircraft):
+    if load != DEFAULT_LOAD:
+        raise ValueError("on_aircraft: the load is the aircraft's static nose-wheel load; leave load at its default")
+    if (speed is None) == (ramp is None):
+        raise ValueError("give either speed or speed_ramp")
+    duration = _num("duration", duration)
+    if ramp is None:
+        v0, rate = _num("speed", speed), 0.0
+    else:
+        v0 = ramp[0]
+        rate = (ramp[1] - ramp[0]) / duration if duration > 0 else 0.0
+    steering = 0.0
+    for name, value in (inputs or {}).items():
+        if name != "steeringAngle" or isinstance(value, tuple):
+            raise ValueError(f"on_aircraft: inputs may only hold a constant steeringAngle (the steering command), not {name!r}={value!r}")
+        steering = _num("inputs['steeringAngle']", value)
+    settings = _settings(set)
+    if psi0_deg is not None:
+        settings.append(("psi0", math.radians(_num("psi0_deg", psi0_deg))))
+    raw = _native.simulate_on_aircraft(
+        tyre, settings,
+        [(str(k), _num(f"aircraft[{k!r}]", v)) for k, v in (aircraft or {}).items()],
+        v0, rate, steering, duration, _num("output_interval", output_interval))
+    return {name: np.frombuffer(data, dtype=np.float64) for name, data in raw.items()}
 
 
 def hopf(
