@@ -11,24 +11,42 @@
 # then packages both with `shimmy fmu`, which checks each binary (format, machine, the 34
 # FMI exports) and runs the linux64 one. The tests (tests/run_all.sh) run both.
 #
+# Then the same for the example aircraft (crates/aircraft-fmu): its library cross-built the
+# same two ways, packaged as fmu/TaxiingAircraft.fmu (FMI 2.0) and
+# fmu/TaxiingAircraft-fmi3.fmu (FMI 3.0) by the crate's example `package` (the FMI layer's
+# package::write_fmu), which checks the request but not the binaries' headers: the reading
+# of those is the root crate's, behind `shimmy fmu`. tests/python/test_aircraft_platforms.py
+# checks them with binutils and runs both binaries.
+#
 # What it needs is installed by package name when missing: Debian's gcc-mingw-w64-x86-64,
 # rustc-web, cargo-web and rust-web-src through apt-get (as root), and cargo-zigbuild and
 # ziglang from PyPI into .venv. Without root it names the packages and stops.
 #
-# usage: bash fmu/build.sh [--out PATH] [--no-install]
+# usage: bash fmu/build.sh [--out PATH] [--aircraft-out PATH] [--no-install]
+#   --out           the gear's FMI 2.0 archive (default fmu/NoseGearShimmy.fmu; FMI 3.0 beside it)
+#   --aircraft-out  the aircraft's FMI 2.0 archive (default fmu/TaxiingAircraft.fmu; FMI 3.0
+#                   beside it as TaxiingAircraft-fmi3.fmu)
 # environment: SHIMMY_CROSS_TARGET_DIR, the cargo target directory of the cross builds
 #   (default target/cross); tests/run_all.sh keeps it outside the clone, so that a warm
 #   machine rebuilds only this project's crates, not the standard library.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# cargo may hand its stdin to the `rustc -` it runs to learn a target's properties, and
+# caches a failed answer in the target directory's .rustc_info.json, which the cross builds
+# share with every other run on the machine (SHIMMY_CROSS_TARGET_DIR): run with stdin
+# closed, and neither trust nor write that cache (a few rustc probes more per build).
+exec </dev/null
+export CARGO_CACHE_RUSTC_INFO=0
 
 OUT=fmu/NoseGearShimmy.fmu
+AIRCRAFT_OUT=fmu/TaxiingAircraft.fmu
 INSTALL=1
 while [ $# -gt 0 ]; do
     case "$1" in
         --out) OUT=$2; shift 2 ;;
+        --aircraft-out) AIRCRAFT_OUT=$2; shift 2 ;;
         --no-install) INSTALL=0; shift ;;
-        *) echo "fmu/build.sh: unknown option $1 (usage: bash fmu/build.sh [--out PATH] [--no-install])" >&2; exit 2 ;;
+        *) echo "fmu/build.sh: unknown option $1 (usage: bash fmu/build.sh [--out PATH] [--aircraft-out PATH] [--no-install])" >&2; exit 2 ;;
     esac
 done
 
@@ -92,3 +110,32 @@ say "cross builds took $((SECONDS - started)) s"
 
 say "packaging: shimmy fmu --binary linux64=… --binary win64=…"
 cargo run --release --quiet -- fmu --out "$OUT" --binary "linux64=$LINUX_LIB" --binary "win64=$WINDOWS_LIB"
+
+# --- the example aircraft: the same two cross builds, its own packaging ---
+started=$SECONDS
+say "aircraft linux64: cargo zigbuild -p shimmy-aircraft-fmu --target $LINUX_TARGET.$GLIBC"
+PATH="$PWD/.venv/bin:$PATH" CARGO_PROFILE_RELEASE_STRIP=symbols \
+    cargo zigbuild --quiet --release -p shimmy-aircraft-fmu --lib --target "$LINUX_TARGET.$GLIBC" --target-dir "$CROSS"
+AIRCRAFT_LINUX_LIB=$CROSS/$LINUX_TARGET/release/libshimmy_aircraft_fmu.so
+
+say "aircraft win64: $DEBIAN_BIN/cargo build -p shimmy-aircraft-fmu --target $WINDOWS_TARGET -Zbuild-std"
+CARGO_PROFILE_RELEASE_STRIP=symbols \
+    "${DEBIAN_RUST[@]}" build --quiet --release -p shimmy-aircraft-fmu --lib --target "$WINDOWS_TARGET" \
+    -Zbuild-std=std,panic_unwind --target-dir "$CROSS"
+AIRCRAFT_WINDOWS_LIB=$CROSS/$WINDOWS_TARGET/release/shimmy_aircraft_fmu.dll
+say "aircraft cross builds took $((SECONDS - started)) s"
+
+say "aircraft packaging: the example package of shimmy-aircraft-fmu --binary linux64=… --binary win64=…"
+# Built as `cargo test --release --workspace` (tests/run_all.sh, stage 1) builds it: the
+# bench profile (which `test --release` uses) with the whole workspace's features, so that
+# after the tests nothing is compiled again; `cargo run --release -p shimmy-aircraft-fmu`
+# would compile the FMI layer and its dependencies once more for other features.
+PACKAGER=$(cargo build --quiet --profile bench --workspace --example package --message-format=json-render-diagnostics \
+    | .venv/bin/python -c 'import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "package" and m.get("executable"):
+        print(m["executable"])')
+[ -x "$PACKAGER" ] || fail "the aircraft's packager (crates/aircraft-fmu/examples/package.rs) was not built"
+"$PACKAGER" --out "$AIRCRAFT_OUT" --binary "linux64=$AIRCRAFT_LINUX_LIB" --binary "win64=$AIRCRAFT_WINDOWS_LIB"
+say "the aircraft's builds and packaging took $((SECONDS - started)) s"
