@@ -21,11 +21,10 @@ PARAMETER_SETS = ["taxi-aircraft.ssv", "taxi-gear.ssv"]
 
 
 def default_fmus(fmi="2.0"):
-    """The gear and the aircraft archives of the repository's builds."""
+    """The gear and the aircraft archives `bash fmu/build.sh` writes."""
     suffix = "" if fmi == "2.0" else "-fmi3"
-    target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
     return (os.path.join(ROOT, "fmu", f"NoseGearShimmy{suffix}.fmu"),
-            os.path.join(target, "aircraft-fmu", f"TaxiingAircraft{suffix}.fmu"))
+            os.path.join(ROOT, "fmu", f"TaxiingAircraft{suffix}.fmu"))
 
 
 def make_ssp(path, gear_fmu, aircraft_fmu, source_dir=HERE):

@@ -49,6 +49,20 @@ def shimmy_bin():
     return os.path.join(target, "release", "shimmy")
 
 
+# The example aircraft's archives as fmu/build.sh writes them (linux64 and win64 binaries).
+AIRCRAFT = {v: os.path.join(ROOT, "fmu", name)
+            for v, name in [("2.0", "TaxiingAircraft.fmu"), ("3.0", "TaxiingAircraft-fmi3.fmu")]}
+
+
+@pytest.fixture(scope="session")
+def aircraft():
+    """{"2.0": path, "3.0": path} of the example aircraft's archives."""
+    for path in AIRCRAFT.values():
+        if not os.path.isfile(path):
+            pytest.fail(f"{path} not found: build the aircraft's archives with `bash fmu/build.sh`")
+    return AIRCRAFT
+
+
 @pytest.fixture(scope="session")
 def fmu():
     path = fmu_path()

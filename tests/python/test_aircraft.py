@@ -1,7 +1,7 @@
 """The example aircraft FMU (crates/aircraft-fmu, the FMI layer's third model): valid,
 running alone in FMPy in both standards, and coupled to the nose gear FMU through the
-connections its `airframe` terminal names. The archives are written by
-`cargo test --release -p shimmy-aircraft-fmu` (stage 1 of the test command)."""
+connections its `airframe` terminal names. The archives are fmu/build.sh's (stage 2 of
+the test command), with the binaries that ship."""
 import os
 import subprocess
 
@@ -10,23 +10,7 @@ import fmpy.validation
 import numpy as np
 import pytest
 
-from conftest import ROOT, fmu3_path
 from test_fmutool import check
-
-TARGET = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
-AIRCRAFT = {v: os.path.join(TARGET, "aircraft-fmu", name)
-            for v, name in [("2.0", "TaxiingAircraft.fmu"), ("3.0", "TaxiingAircraft-fmi3.fmu")]}
-
-
-@pytest.fixture(scope="module")
-def aircraft():
-    if not all(os.path.isfile(p) for p in AIRCRAFT.values()):
-        subprocess.run(["cargo", "build", "--release", "-q", "-p", "shimmy-aircraft-fmu"],
-                       cwd=ROOT, check=True, timeout=1200)
-        subprocess.run(["cargo", "test", "--release", "-q", "-p", "shimmy-aircraft-fmu",
-                        "--test", "package"], cwd=ROOT, check=True, timeout=1200)
-    return AIRCRAFT
-
 
 @pytest.mark.parametrize("version", ["2.0", "3.0"])
 def test_the_aircraft_fmu_validates_and_passes_fmutool(aircraft, version):

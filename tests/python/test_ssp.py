@@ -47,9 +47,6 @@ log_output_level(CosimLogLevel.WARNING)
 EcosLib.set_log_level("warn")
 
 EXAMPLE = os.path.join(ROOT, "examples", "taxi")
-TARGET = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
-AIRCRAFT = {v: os.path.join(TARGET, "aircraft-fmu", name)
-            for v, name in [("2.0", "TaxiingAircraft.fmu"), ("3.0", "TaxiingAircraft-fmi3.fmu")]}
 
 STOP = 6.0
 STEPS = (0.001, 0.002, 0.005, 0.01)
@@ -97,22 +94,17 @@ def _refuses_acceleration(path):
 
 
 @pytest.fixture(scope="module")
-def aircraft():
-    """The aircraft FMUs, built as tests/python/test_aircraft.py builds them if missing,
-    and checked to take the scenario's `acceleration`: an archive whose library refuses
-    it makes libcosim abort the Python process (not a test failure) in the runs below."""
-    if not all(os.path.isfile(p) for p in AIRCRAFT.values()):
-        subprocess.run(["cargo", "build", "--release", "-q", "-p", "shimmy-aircraft-fmu"],
-                       cwd=ROOT, check=True, timeout=1200)
-        subprocess.run(["cargo", "test", "--release", "-q", "-p", "shimmy-aircraft-fmu",
-                        "--test", "package"], cwd=ROOT, check=True, timeout=1200)
-    for path in AIRCRAFT.values():
+def aircraft(aircraft):
+    """The aircraft's archives (conftest), checked to take the scenario's `acceleration`:
+    an archive whose library refuses it makes libcosim abort the Python process (not a
+    test failure) in the runs below."""
+    for path in aircraft.values():
         refused = _refuses_acceleration(path)
         if refused:
             pytest.fail(f"{path} refuses the input `acceleration` ({refused}): its library "
                         "does not take the value reference its model description gives (a stale "
                         "build, or the FMU's variable table out of value-reference order)")
-    return AIRCRAFT
+    return aircraft
 
 
 @pytest.fixture(scope="module")
