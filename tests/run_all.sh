@@ -66,7 +66,7 @@ if ! .venv/bin/python -c 'import ctypes; ctypes.CDLL("libtbb.so.12")' 2>/dev/nul
     fi
 fi
 
-step "build the FMU for linux64 (glibc 2.17) and win64: bash fmu/build.sh"
+step "build the FMUs (the gear and the example aircraft) for linux64 (glibc 2.17) and win64: bash fmu/build.sh"
 # The cross builds' target directory lives outside the clone, so that a warm machine
 # rebuilds only this project's crates and not the Windows standard library.
 export SHIMMY_CROSS_TARGET_DIR=${SHIMMY_CROSS_TARGET_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/nose-gear-shimmy/cross-target}

@@ -112,6 +112,7 @@ pub const COUPLING_NAMES: [&str; 4] = ["vLat", "yawRate", "steeringAngle", "stee
 
 impl Coupling {
     /// The four ramps, in [`COUPLING_NAMES`] order.
+    #[inline]
     pub fn ramps(&self) -> [Ramp; 4] {
         [
             self.lateral_velocity,
@@ -133,6 +134,7 @@ impl Coupling {
     }
 
     /// Whether every input is held (no rate): then their values do not change.
+    #[inline]
     pub fn is_held(&self) -> bool {
         self.ramps().iter().all(|r| r.rate == 0.0)
     }

@@ -51,6 +51,16 @@ const MAX_ATTEMPTS_PER_ADVANCE: u64 = 50_000_000;
 /// Samples of the dense output searched for a sign change of a switching function.
 const SWITCH_SAMPLES: usize = 4;
 
+/// Whether the inputs couple the gear to a moving airframe at some instant of their
+/// ramps (else the equations are evaluated without the coupling terms).
+fn couples(inputs: &Inputs) -> bool {
+    inputs
+        .coupling
+        .ramps()
+        .iter()
+        .any(|r| r.value != 0.0 || r.rate != 0.0)
+}
+
 /// Counters for benchmarks and diagnostics.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -196,6 +206,9 @@ pub struct Simulation {
     x: State,
     regime: Regime,
     inputs: Inputs,
+    /// Whether `inputs` couple the gear to a moving airframe ([`couples`]), kept with
+    /// them: every step asks.
+    coupled: bool,
     h_next: f64,
     /// f(t, x) when still valid (first-same-as-last reuse).
     k1: Option<State>,
@@ -231,6 +244,7 @@ impl Simulation {
             x,
             regime: 0,
             inputs: inputs.rebased(t0),
+            coupled: couples(&inputs),
             h_next: INITIAL_STEP,
             k1: None,
             stats: Stats::default(),
@@ -372,6 +386,7 @@ impl Simulation {
                 self.x[PSI_DOT] += jump;
             }
         }
+        self.coupled = couples(&new);
         self.inputs = new;
     }
 
@@ -393,7 +408,11 @@ impl Simulation {
 
     fn outputs_at(&self, t: f64, x: &State) -> Outputs {
         let p = &self.params;
-        let drive = model::Drive::at(p, &self.inputs, t);
+        // On fixed ground the coupling terms are all 0: the steady drive is the same.
+        let drive = match self.coupled {
+            true => model::Drive::at(p, &self.inputs, t),
+            false => model::Drive::steady(p, self.inputs.speed_at(t), self.inputs.load_at(t)),
+        };
         let (loads, swivel_moment, damping_moment) =
             model::loads_at(p, self.tyre.as_ref(), self.regime, &drive, x);
         // libm's, not the platform's: the same bits on Linux and Windows.
@@ -458,14 +477,11 @@ impl Simulation {
         }
     }
 
-    /// Whether the inputs couple the gear to a moving airframe at some instant of the
-    /// current ramps (else the equations are evaluated without the coupling terms).
-    fn coupled(&self) -> bool {
-        self.inputs
-            .coupling
-            .ramps()
-            .iter()
-            .any(|r| r.value != 0.0 || r.rate != 0.0)
+    /// Whether the inputs couple the gear to a moving airframe (any coupling input or
+    /// its rate not 0).
+    #[inline]
+    pub fn coupled(&self) -> bool {
+        self.coupled
     }
 
     /// The right-hand side the integrator calls, the coupling terms compiled in or out.
@@ -1040,6 +1056,7 @@ impl Simulation {
             t,
             x,
             regime,
+            coupled: couples(&inputs),
             inputs,
             h_next,
             k1: has_k1.then_some(k1),

@@ -812,7 +812,7 @@ impl FmuModel for Gear {
                 self.inputs.speed = i.speed_at(end);
                 self.inputs.load = i.load_at(end);
                 // Held coupling inputs (the usual case) keep their values.
-                if !i.coupling.is_held() {
+                if sim.coupled() && !i.coupling.is_held() {
                     self.inputs.coupling = i.coupling.rebased(end - i.t_ref);
                 }
                 Ok(())
