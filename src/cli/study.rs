@@ -3,14 +3,16 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use nose_gear_shimmy::analysis::branch::Options;
 use nose_gear_shimmy::analysis::study::{
-    cases_from_csv, cases_from_design, column_names, exceedance, plot_study, results_csv,
-    run_study, sensitivity, status_counts, Axis, Design, Sampling, StudyOptions,
+    cases_from_csv, cases_from_design, column_names, exceedance, plot_study, read_results_prefix,
+    result_row, results_header, run_case, run_study_in_order, sensitivity, status_counts, Axis,
+    CaseResult, Design, Sampling, StudyOptions,
 };
 use nose_gear_shimmy::analysis::AnalysisError;
 use nose_gear_shimmy::onset::DEFAULT_SCAN;
 use nose_gear_shimmy::time_history::DEFAULT_LOAD;
+use std::fs::File;
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -76,8 +78,16 @@ pub struct StudyArgs {
     load: f64,
     /// Write the results (CSV, one row per case) here instead of standard output
     /// (`--csv`, as every subcommand that writes a table; `--out` also works).
+    /// Each row is written as its case finishes (in case order), so a study that is
+    /// stopped leaves the header and the rows done so far.
     #[arg(long = "csv", visible_alias = "out", value_name = "FILE")]
     out: Option<PathBuf>,
+    /// Continue the study in the --csv file that an interrupted run of the same command
+    /// left: keep its complete rows, compute the remaining cases and append them (the
+    /// file then is what an uninterrupted run writes). Refused, leaving the file as it
+    /// is, unless the file is this study's table. A missing file starts the study anew.
+    #[arg(long, requires = "out")]
+    resume: bool,
     /// Write the figures (PNG) into this directory.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
@@ -169,13 +179,24 @@ pub fn run(args: &StudyArgs) -> CliResult {
         }
     };
 
+    // A base outside its ranges is refused before anything is written.
+    base.validate().map_err(|e| to_cli(e.into()))?;
+    let header = format!("{}\n", results_header(&set, &options));
     // Open the outputs before the work, so that a wrong path fails at once.
-    let mut out_file = match &args.out {
-        Some(path) => Some(
-            std::fs::File::create(path)
-                .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?,
-        ),
-        None => None,
+    let (mut table, mut results) = match &args.out {
+        Some(path) if args.resume => resume(path, &base, &set, &options, &header)?,
+        Some(path) => {
+            let file = File::create(path)
+                .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
+            let mut table = Table::file(file, path);
+            table.write(&header)?;
+            (table, Vec::new())
+        }
+        None => {
+            let mut table = Table::Stdout;
+            table.write(&header)?;
+            (table, Vec::new())
+        }
     };
     if let Some(dir) = &args.plot {
         std::fs::create_dir_all(dir)
@@ -183,6 +204,7 @@ pub fn run(args: &StudyArgs) -> CliResult {
     }
 
     let n = set.cases.len();
+    let kept = results.len();
     let threads = args
         .threads
         .unwrap_or_else(nose_gear_shimmy::analysis::study::default_threads);
@@ -193,42 +215,58 @@ pub fn run(args: &StudyArgs) -> CliResult {
         ) {
             pb.set_style(style.progress_chars("=> "));
         }
+        pb.set_position(kept as u64);
         pb
     } else {
         ProgressBar::hidden()
     };
     let started = Instant::now();
     let tick = || pb.inc(1);
-    let results = run_study(&base, &set, &options, Some(threads), &tick);
+    let mut write_error = None;
+    let run = run_study_in_order(
+        &base,
+        &set,
+        &options,
+        Some(threads),
+        kept,
+        &tick,
+        &mut |r: CaseResult| match table.write(&result_row(&r)) {
+            Ok(()) => {
+                results.push(r);
+                true
+            }
+            Err(e) => {
+                write_error = Some(e);
+                false
+            }
+        },
+    );
     pb.finish_and_clear();
-    let results = results.map_err(to_cli)?;
-    let elapsed = started.elapsed().as_secs_f64();
-
-    let csv = results_csv(&set, &options, &results);
-    match &mut out_file {
-        Some(f) => f.write_all(csv.as_bytes()).map_err(|e| {
-            CliError::Failed(format!(
-                "cannot write {}: {e}",
-                args.out
-                    .as_ref()
-                    .map_or(String::new(), |p| p.display().to_string())
-            ))
-        })?,
-        None => std::io::stdout()
-            .write_all(csv.as_bytes())
-            .map_err(|e| CliError::Failed(format!("cannot write output: {e}")))?,
+    if let Some(e) = write_error {
+        return Err(e);
     }
+    run.map_err(to_cli)?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let computed = n - kept;
 
     let counts: Vec<String> = status_counts(&results)
         .into_iter()
         .filter(|(_, k)| *k > 0)
         .map(|(s, k)| format!("{k} {}", s.as_str()))
         .collect();
+    let done = if kept > 0 {
+        format!(
+            "{kept} cases kept from {}, {computed} computed",
+            args.out.as_deref().unwrap_or(Path::new("")).display()
+        )
+    } else {
+        format!("{n} cases")
+    };
     eprintln!(
-        "{} ({} tyre base): {n} cases in {elapsed:.3} s on {threads} thread(s), {:.3} ms per case per thread; {}",
+        "{} ({} tyre base): {done} in {elapsed:.3} s on {threads} thread(s), {:.3} ms per case per thread; {}",
         set.describe(),
         base.tyre.cli_name(),
-        1e3 * elapsed * threads as f64 / n.max(1) as f64,
+        1e3 * elapsed * threads as f64 / computed.max(1) as f64,
         counts.join(", ")
     );
     let limit = args.limit.map(|l| exceedance(&results, l));
@@ -274,4 +312,155 @@ pub fn run(args: &StudyArgs) -> CliResult {
         }
     }
     Ok(())
+}
+
+/// Where the table goes: each row is written whole, with one call, as soon as it is
+/// known, so that the destination holds the header and complete rows whenever the
+/// process stops. A file is written unbuffered (every row reaches the kernel at once);
+/// standard output is flushed after every row.
+enum Table {
+    File {
+        file: File,
+        path: PathBuf,
+        /// Bytes of the header and complete rows in the file.
+        written: u64,
+        /// Lines written (the header is one).
+        lines: usize,
+    },
+    Stdout,
+}
+
+impl Table {
+    fn file(file: File, path: &Path) -> Table {
+        Table::File {
+            file,
+            path: path.to_path_buf(),
+            written: 0,
+            lines: 0,
+        }
+    }
+
+    fn write(&mut self, text: &str) -> Result<(), CliError> {
+        match self {
+            Table::File {
+                file,
+                path,
+                written,
+                lines,
+            } => match file.write_all(text.as_bytes()) {
+                Ok(()) => {
+                    *written += text.len() as u64;
+                    *lines += 1;
+                    Ok(())
+                }
+                Err(e) => {
+                    // A short write (a full disk, a file-size limit) may have left part
+                    // of the row: cut it off, so that the rows before stay a valid table.
+                    let _ = file.set_len(*written);
+                    let kept = match *lines {
+                        0 => "nothing was written".to_string(),
+                        1 => "the header written before is kept".to_string(),
+                        k => format!("the header and the {} rows written before are kept", k - 1),
+                    };
+                    Err(CliError::Failed(format!(
+                        "cannot write {}: {e}; the study is stopped and {kept} (continue it with --resume)",
+                        path.display()
+                    )))
+                }
+            },
+            Table::Stdout => {
+                let mut out = std::io::stdout().lock();
+                out.write_all(text.as_bytes())
+                    .and_then(|()| out.flush())
+                    .map_err(|e| CliError::Failed(format!("cannot write output: {e}")))
+            }
+        }
+    }
+}
+
+/// Opens the table an interrupted run left at `path` to continue it: checks that it
+/// is this study's, reads back its complete rows, cuts off a trailing incomplete one
+/// and positions at the end. Nothing is changed when the file is refused.
+fn resume(
+    path: &Path,
+    base: &nose_gear_shimmy::params::Parameters,
+    set: &nose_gear_shimmy::analysis::study::CaseSet,
+    options: &StudyOptions,
+    header: &str,
+) -> Result<(Table, Vec<CaseResult>), CliError> {
+    let data = match std::fs::read(path) {
+        Ok(data) => data,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => {
+            return Err(CliError::Failed(format!(
+                "cannot read {}: {e}",
+                path.display()
+            )))
+        }
+    };
+    let refuse = |why: String| {
+        CliError::Usage(format!(
+            "cannot resume {} (the file is left as it is): {why}",
+            path.display()
+        ))
+    };
+    let text = match std::str::from_utf8(&data) {
+        Ok(text) => text,
+        // A character cut by the end of the file lies in the incomplete last row.
+        Err(e) if e.error_len().is_none() => {
+            std::str::from_utf8(&data[..e.valid_up_to()]).map_err(|e| refuse(e.to_string()))?
+        }
+        Err(_) => return Err(refuse("it is not a text file".into())),
+    };
+    let prefix = read_results_prefix(set, options, text).map_err(|e| match e {
+        AnalysisError::Invalid(m) => refuse(m),
+        other => refuse(other.to_string()),
+    })?;
+    // The header and the inputs do not show every option (--set of a parameter not
+    // varied, --from, --to, --load): the last kept case is computed again and must give
+    // its row byte for byte. (A case that panicked is not checked.)
+    if let Some(k) = prefix.results.len().checked_sub(1) {
+        let again = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            result_row(&run_case(base, &set.columns, &set.cases[k], options))
+        }));
+        if let Ok(row) = again {
+            let kept = &text[..prefix.kept];
+            let same = kept.ends_with(&row) && kept[..kept.len() - row.len()].ends_with('\n');
+            if !same {
+                return Err(refuse(format!(
+                    "its row {} is not what this study computes for case {} (another --set, \
+                     --tyre, --from, --to or --load?)",
+                    k + 1,
+                    set.cases[k].index
+                )));
+            }
+        }
+    }
+    let cannot =
+        |e: std::io::Error| CliError::Failed(format!("cannot write {}: {e}", path.display()));
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(cannot)?;
+    file.set_len(prefix.kept as u64).map_err(cannot)?;
+    let mut table = Table::File {
+        written: prefix.kept as u64,
+        lines: if prefix.kept == 0 {
+            0
+        } else {
+            1 + prefix.results.len()
+        },
+        path: path.to_path_buf(),
+        file: {
+            use std::io::{Seek, SeekFrom};
+            file.seek(SeekFrom::End(0)).map_err(cannot)?;
+            file
+        },
+    };
+    if prefix.kept == 0 {
+        table.write(header)?;
+    }
+    Ok((table, prefix.results))
 }

@@ -28,8 +28,11 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use shimmy_core::onset::{hopf_points, unstable_roots, Criticality, HopfPoint, OnsetError};
 use shimmy_core::params::{find_param, ParamError, ParamType, Parameters, TyreKind, PARAMETERS};
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
 
 /// Most cases one study may hold.
 pub const MAX_CASES: usize = 1_000_000;
@@ -787,6 +790,30 @@ pub fn default_threads() -> usize {
     rayon::current_num_threads()
 }
 
+/// Computes one case, reporting a panic (a bug) in its row so that the study goes on.
+fn run_case_guarded(base: &Parameters, set: &CaseSet, case: &Case, o: &StudyOptions) -> CaseResult {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_case(base, &set.columns, case, o)
+    }))
+    .unwrap_or_else(|_| CaseResult {
+        index: case.index,
+        tyre: base.tyre.cli_name().to_string(),
+        inputs: case.values.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
+        status: Status::Failed,
+        reason: "internal error (panic) while computing this case".into(),
+        onset: Onset::Unknown,
+        hopf: Vec::new(),
+        amplitudes: vec![None; o.amplitude_at.len()],
+    })
+}
+
+fn thread_pool(n: usize) -> Result<rayon::ThreadPool, AnalysisError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n.max(1))
+        .build()
+        .map_err(|e| AnalysisError::Invalid(format!("cannot start {n} threads: {e}")))
+}
+
 /// Computes every case on a pool of `threads` threads (`None`: rayon's global pool,
 /// all cores or `RAYON_NUM_THREADS`), calling `progress` after each. The results are
 /// in case order and do not depend on the number of threads.
@@ -803,20 +830,7 @@ pub fn run_study(
         set.cases
             .par_iter()
             .map(|case| {
-                // A case that panics (a bug) is reported in its row; the study goes on.
-                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_case(base, &set.columns, case, o)
-                }))
-                .unwrap_or_else(|_| CaseResult {
-                    index: case.index,
-                    tyre: base.tyre.cli_name().to_string(),
-                    inputs: case.values.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
-                    status: Status::Failed,
-                    reason: "internal error (panic) while computing this case".into(),
-                    onset: Onset::Unknown,
-                    hopf: Vec::new(),
-                    amplitudes: vec![None; o.amplitude_at.len()],
-                });
+                let r = run_case_guarded(base, set, case, o);
                 progress();
                 r
             })
@@ -824,14 +838,105 @@ pub fn run_study(
     };
     match threads {
         None => Ok(work()),
-        Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n.max(1))
-                .build()
-                .map_err(|e| AnalysisError::Invalid(format!("cannot start {n} threads: {e}")))?;
-            Ok(pool.install(work))
+        Some(n) => Ok(thread_pool(n)?.install(work)),
+    }
+}
+
+/// What the threads of [`run_study_in_order`] share.
+#[derive(Clone, Copy)]
+struct InOrder<'a> {
+    base: &'a Parameters,
+    set: &'a CaseSet,
+    o: &'a StudyOptions,
+    cases: &'a [Case],
+    /// The next case to start, in `cases`.
+    next: &'a AtomicUsize,
+    stop: &'a AtomicBool,
+    progress: &'a (dyn Fn() + Sync),
+}
+
+impl<'a> InOrder<'a> {
+    fn drive(
+        self,
+        scope: &rayon::Scope<'a>,
+        workers: usize,
+        sink: &mut dyn FnMut(CaseResult) -> bool,
+    ) {
+        let (tx, rx) = mpsc::channel::<(usize, CaseResult)>();
+        for _ in 0..workers.clamp(1, self.cases.len()) {
+            let tx = tx.clone();
+            scope.spawn(move |_| {
+                while !self.stop.load(Ordering::Relaxed) {
+                    let k = self.next.fetch_add(1, Ordering::Relaxed);
+                    let Some(case) = self.cases.get(k) else { break };
+                    let r = run_case_guarded(self.base, self.set, case, self.o);
+                    (self.progress)();
+                    if tx.send((k, r)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        // Results finished ahead of the next one to hand over wait here.
+        let mut pending = BTreeMap::new();
+        let mut due = 0;
+        for (k, r) in rx {
+            pending.insert(k, r);
+            while let Some(r) = pending.remove(&due) {
+                due += 1;
+                if !sink(r) {
+                    self.stop.store(true, Ordering::Relaxed);
+                    // Dropping the receiver stops the threads after their current case.
+                    return;
+                }
+            }
         }
     }
+}
+
+/// Computes the cases `set.cases[first..]` on a pool of `threads` threads (`None`:
+/// rayon's global pool) and hands each result to `sink`, on the calling thread, in
+/// case order, as soon as it and every case before it are done. The threads take the
+/// cases in order, so a result finished early waits only for the few cases still
+/// running before it. When `sink` returns false no further case is started and the
+/// results still to come are dropped. `progress` is called after each case. Not to
+/// be called from a thread of the pool it runs on.
+pub fn run_study_in_order(
+    base: &Parameters,
+    set: &CaseSet,
+    o: &StudyOptions,
+    threads: Option<usize>,
+    first: usize,
+    progress: &(dyn Fn() + Sync),
+    sink: &mut dyn FnMut(CaseResult) -> bool,
+) -> Result<(), AnalysisError> {
+    o.check()?;
+    base.validate()?;
+    let cases = set.cases.get(first..).unwrap_or(&[]);
+    if cases.is_empty() {
+        return Ok(());
+    }
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let shared = InOrder {
+        base,
+        set,
+        o,
+        cases,
+        next: &next,
+        stop: &stop,
+        progress,
+    };
+    match threads {
+        None => rayon::in_place_scope(|s| shared.drive(s, rayon::current_num_threads(), sink)),
+        Some(n) => {
+            let pool = thread_pool(n)?;
+            let workers = pool.current_num_threads();
+            pool.in_place_scope(|s| shared.drive(s, workers, sink));
+        }
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------
@@ -892,39 +997,255 @@ pub fn results_csv(set: &CaseSet, o: &StudyOptions, results: &[CaseResult]) -> S
     let mut out = results_header(set, o);
     out.push('\n');
     for r in results {
-        let _ = write!(out, "{},{}", r.index, csv_field(&r.tyre));
-        for v in &r.inputs {
-            let _ = write!(out, ",{v}");
-        }
-        match r.onset {
-            Onset::At(h) => {
-                let _ = write!(
-                    out,
-                    ",{},{},{},{:e}",
-                    h.speed,
-                    h.omega / (2.0 * std::f64::consts::PI),
-                    h.criticality.as_str(),
-                    h.first_lyapunov
-                );
-            }
-            _ => out.push_str(",,,,"),
-        }
-        if matches!(r.status, Status::Invalid) || (r.hopf.is_empty() && r.onset == Onset::Unknown) {
-            out.push_str(",,");
-        } else {
-            let _ = write!(out, ",{},{}", r.hopf.len(), hopf_text(&r.hopf));
-        }
-        for a in &r.amplitudes {
-            match a {
-                Some(a) => {
-                    let _ = write!(out, ",{a}");
-                }
-                None => out.push(','),
-            }
-        }
-        let _ = writeln!(out, ",{},{}", r.status.as_str(), csv_field(&r.reason));
+        out.push_str(&result_row(r));
     }
     out
+}
+
+/// The row of one case in the results table ([`results_csv`]), its newline included.
+pub fn result_row(r: &CaseResult) -> String {
+    let mut out = String::new();
+    let _ = write!(out, "{},{}", r.index, csv_field(&r.tyre));
+    for v in &r.inputs {
+        let _ = write!(out, ",{v}");
+    }
+    match r.onset {
+        Onset::At(h) => {
+            let _ = write!(
+                out,
+                ",{},{},{},{:e}",
+                h.speed,
+                h.omega / (2.0 * std::f64::consts::PI),
+                h.criticality.as_str(),
+                h.first_lyapunov
+            );
+        }
+        _ => out.push_str(",,,,"),
+    }
+    if matches!(r.status, Status::Invalid) || (r.hopf.is_empty() && r.onset == Onset::Unknown) {
+        out.push_str(",,");
+    } else {
+        let _ = write!(out, ",{},{}", r.hopf.len(), hopf_text(&r.hopf));
+    }
+    for a in &r.amplitudes {
+        match a {
+            Some(a) => {
+                let _ = write!(out, ",{a}");
+            }
+            None => out.push(','),
+        }
+    }
+    let _ = writeln!(out, ",{},{}", r.status.as_str(), csv_field(&r.reason));
+    out
+}
+
+/// Splits `text` into CSV records (RFC 4180 quoting, line breaks allowed inside quoted
+/// fields). Returns the fields of each complete record (one ended by a line break
+/// outside quotes) with the byte offset just past it; a trailing incomplete record is
+/// left out.
+fn csv_records(text: &str) -> Vec<(Vec<String>, usize)> {
+    let mut records = Vec::new();
+    let mut fields = Vec::new();
+    let mut field = String::new();
+    let mut quoted = false;
+    let mut chars = text.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek().map(|&(_, c)| c) == Some('"') => {
+                field.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => fields.push(std::mem::take(&mut field)),
+            ('\n', false) => {
+                fields.push(std::mem::take(&mut field));
+                records.push((std::mem::take(&mut fields), i + 1));
+            }
+            (c, _) => field.push(c),
+        }
+    }
+    records
+}
+
+/// The start of a results table that a study was writing when it stopped: the
+/// results of its complete rows, and the length in bytes of the header and those rows.
+#[derive(Debug, Clone)]
+pub struct ResultsPrefix {
+    /// One per complete row, in case order. Read back from the table: the onset,
+    /// status, inputs, amplitudes and reason as written (numbers exactly, being written
+    /// in shortest round-trip form); the Hopf points of `hopf_points` with the rounding
+    /// of that column, and their derivatives and normal-form coefficients as NaN.
+    pub results: Vec<CaseResult>,
+    /// Bytes of the header and the complete rows: what a resumed study keeps.
+    pub kept: usize,
+}
+
+fn hopf_of_text(text: &str) -> Option<HopfPoint> {
+    let mut parts = text.split(':');
+    let speed: f64 = parts.next()?.parse().ok()?;
+    let hz: f64 = parts.next()?.parse().ok()?;
+    let criticality = criticality_of(parts.next()?)?;
+    let (unstable_below, unstable_above) = match parts.next()? {
+        "loss" => (0, 2),
+        "gain" => (2, 0),
+        _ => return None,
+    };
+    if parts.next().is_some() {
+        return None;
+    }
+    Some(HopfPoint {
+        speed,
+        omega: hz * 2.0 * std::f64::consts::PI,
+        growth_rate_slope: f64::NAN,
+        c1: (f64::NAN, f64::NAN),
+        first_lyapunov: f64::NAN,
+        criticality,
+        amplitude_coefficient: (f64::NAN, f64::NAN),
+        branch_side: 0,
+        unstable_below,
+        unstable_above,
+    })
+}
+
+fn criticality_of(text: &str) -> Option<Criticality> {
+    [
+        Criticality::Supercritical,
+        Criticality::Subcritical,
+        Criticality::Degenerate,
+    ]
+    .into_iter()
+    .find(|c| c.as_str() == text)
+}
+
+fn same_value(a: f64, b: f64) -> bool {
+    a == b || (a.is_nan() && b.is_nan())
+}
+
+/// Reads back the start of a results table of this study (`set`, `o`): `text` must
+/// begin with the header [`results_header`] would write, and each complete row must be
+/// that of the next case (its number, and the values the case sets). A trailing
+/// incomplete row (a run stopped while writing it) is left out, as is a header
+/// without its line break; an empty text has no rows.
+pub fn read_results_prefix(
+    set: &CaseSet,
+    o: &StudyOptions,
+    text: &str,
+) -> Result<ResultsPrefix, AnalysisError> {
+    let header = results_header(set, o);
+    let Some(first_line) = text.find('\n') else {
+        if header.starts_with(text) {
+            return Ok(ResultsPrefix {
+                results: Vec::new(),
+                kept: 0,
+            });
+        }
+        return Err(AnalysisError::Invalid(
+            "its header is not that of this study".into(),
+        ));
+    };
+    let found = &text[..first_line];
+    if found != header {
+        return Err(AnalysisError::Invalid(format!(
+            "its header is not that of this study:\n  found:    {found}\n  expected: {header}"
+        )));
+    }
+    let body = &text[first_line + 1..];
+    let records = csv_records(body);
+    let columns = set.columns.len();
+    let amplitudes = o.amplitude_at.len();
+    let width = 2 + columns + 6 + amplitudes + 2;
+    let mut results = Vec::with_capacity(records.len());
+    let mut kept = first_line + 1;
+    for (k, (f, end)) in records.into_iter().enumerate() {
+        let row = k + 1;
+        let bad = |what: String| AnalysisError::Invalid(format!("row {row}: {what}"));
+        let Some(case) = set.cases.get(k) else {
+            return Err(bad(format!("the study has only {} cases", set.cases.len())));
+        };
+        if f.len() != width {
+            return Err(bad(format!("{} fields, expected {width}", f.len())));
+        }
+        if f[0] != case.index.to_string() {
+            return Err(bad(format!(
+                "case '{}' where case {} was expected",
+                f[0], case.index
+            )));
+        }
+        let number = |j: usize| -> Result<Option<f64>, AnalysisError> {
+            if f[j].is_empty() {
+                return Ok(None);
+            }
+            f[j].parse::<f64>().map(Some).map_err(|_| {
+                AnalysisError::Invalid(format!("row {row}: '{}' is not a number", f[j]))
+            })
+        };
+        let mut inputs = Vec::with_capacity(columns);
+        for (j, given) in case.values.iter().enumerate() {
+            let v = number(2 + j)?.unwrap_or(f64::NAN);
+            if let Some(given) = given {
+                if !same_value(v, *given) {
+                    return Err(bad(format!(
+                        "{} = {v} where this study's case {} has {given}",
+                        set.columns[j], case.index
+                    )));
+                }
+            }
+            inputs.push(v);
+        }
+        let at = 2 + columns;
+        let status_text = &f[width - 2];
+        let status = Status::ALL
+            .into_iter()
+            .find(|s| s.as_str() == status_text)
+            .ok_or_else(|| bad(format!("unknown status '{status_text}'")))?;
+        let onset = match number(at)? {
+            Some(speed) => {
+                let hz = number(at + 1)?.unwrap_or(f64::NAN);
+                let criticality = criticality_of(&f[at + 2])
+                    .ok_or_else(|| bad(format!("unknown criticality '{}'", f[at + 2])))?;
+                Onset::At(HopfPoint {
+                    speed,
+                    omega: hz * 2.0 * std::f64::consts::PI,
+                    growth_rate_slope: f64::NAN,
+                    c1: (f64::NAN, f64::NAN),
+                    first_lyapunov: number(at + 3)?.unwrap_or(f64::NAN),
+                    criticality,
+                    amplitude_coefficient: (f64::NAN, f64::NAN),
+                    branch_side: 0,
+                    unstable_below: 0,
+                    unstable_above: 2,
+                })
+            }
+            None => match status {
+                Status::Unstable => Onset::BelowRange,
+                Status::NoOnset => Onset::AboveRange,
+                _ => Onset::Unknown,
+            },
+        };
+        let hopf = if f[at + 5].is_empty() {
+            Vec::new()
+        } else {
+            f[at + 5]
+                .split(';')
+                .map(|p| hopf_of_text(p).ok_or_else(|| bad(format!("bad Hopf point '{p}'"))))
+                .collect::<Result<Vec<_>, _>>()?
+        };
+        let amplitudes = (0..amplitudes)
+            .map(|j| number(at + 6 + j))
+            .collect::<Result<Vec<_>, _>>()?;
+        results.push(CaseResult {
+            index: case.index,
+            tyre: f[1].clone(),
+            inputs,
+            status,
+            reason: f[width - 1].clone(),
+            onset,
+            hopf,
+            amplitudes,
+        });
+        kept = first_line + 1 + end;
+    }
+    Ok(ResultsPrefix { results, kept })
 }
 
 /// Number of cases of each status, in [`Status::ALL`] order.
