@@ -119,6 +119,8 @@ impl OdeModel for Aircraft {
                 ("N.m", "N.m/s"),
             ],
             terminals: &TERMINALS,
+            // 2: the forward speed a state (and taxiSpeed0 a parameter).
+            state_version: 2,
             ..ModelInfo::new(MODEL_IDENTIFIER, env!("CARGO_PKG_VERSION"), *b"TAX1")
         }
     }
@@ -133,10 +135,10 @@ impl OdeModel for Aircraft {
 
     fn initial_state(p: &[f64], _u: &[f64], x: &mut [f64]) {
         x.fill(0.0);
-        if let (Some(v0), Some(r0), Some(u0)) = (p.get(7), p.get(8), p.get(9)) {
-            x[LATERAL_VELOCITY] = *v0;
-            x[YAW_RATE] = *r0;
-            x[FORWARD_SPEED] = *u0;
+        for (slot, parameter) in [(LATERAL_VELOCITY, 7), (YAW_RATE, 8), (FORWARD_SPEED, 9)] {
+            if let (Some(x), Some(&value)) = (x.get_mut(slot), p.get(parameter)) {
+                *x = value;
+            }
         }
     }
 

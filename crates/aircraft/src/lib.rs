@@ -212,7 +212,8 @@ pub struct AircraftInputs<S> {
 #[inline]
 pub fn rates<S: Scalar>(p: &AircraftParams, u: &AircraftInputs<S>, x: &[S; STATES]) -> [S; STATES] {
     let (v, r, heading) = (x[LATERAL_VELOCITY], x[YAW_RATE], x[HEADING]);
-    let speed = x[FORWARD_SPEED].re();
+    // A step that brakes through u = 0 may leave the state a little below it: at rest.
+    let speed = x[FORWARD_SPEED].re().max(0.0);
     let per_deflection = p.main_cornering * p.main_load() / p.main_relaxation;
     let (left, right) = (
         x[LEFT_TYRE] * per_deflection,
@@ -258,7 +259,7 @@ pub struct GearDrive<S> {
 #[inline]
 pub fn gear_drive<S: Scalar>(p: &AircraftParams, x: &[S; STATES]) -> GearDrive<S> {
     GearDrive {
-        speed: x[FORWARD_SPEED].re(),
+        speed: x[FORWARD_SPEED].re().max(0.0),
         lateral_velocity: x[LATERAL_VELOCITY] + x[YAW_RATE] * p.nose_gear_position,
         yaw_rate: x[YAW_RATE],
         load: p.nose_load(),
@@ -374,6 +375,10 @@ mod tests {
             ..braking
         };
         assert_eq!(rates(&p, &pulling, &x)[FORWARD_SPEED], 0.5);
+        // Braked a little through 0 by a step: at rest, and the gear is given V = 0.
+        x[FORWARD_SPEED] = -1e-4;
+        assert_eq!(rates(&p, &braking, &x)[FORWARD_SPEED], 0.0);
+        assert_eq!(gear_drive(&p, &x).speed, 0.0);
     }
 
     /// Without the nose gear the aircraft on its main tyres alone is a relaxed single-

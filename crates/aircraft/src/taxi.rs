@@ -2,7 +2,8 @@
 //! reference a co-simulation of the two FMUs is measured against. The equations are the
 //! ones the onset on the aircraft linearises ([`Joined`]); the integrator is the core's
 //! Dormand–Prince 8(5,3) step, at the gear's tolerance, with its step size controlled
-//! over all eleven states and each step ending on the output grid.
+//! over all eleven states (the oscillating ones against one shared magnitude, as the
+//! gear's own simulation) and each step ending on the output grid.
 //!
 //! What a co-simulation cannot do and this does: the aircraft's yaw acceleration and
 //! the gear's loads reach each other within the same instant instead of being held over
@@ -13,6 +14,7 @@ use crate::on_aircraft::{Controls, Joined};
 use crate::{AircraftParams, FORWARD_SPEED, LATERAL_VELOCITY, STATES, YAW_RATE};
 use shimmy_core::integrator::{self, Method};
 use shimmy_core::params::{Parameters, TyreKind};
+use shimmy_core::time_history::sample_count;
 use shimmy_core::tyre::new_tyre;
 
 /// The gear's ψ, ψ̇, y₁, then the aircraft's eight states in their slot order.
@@ -20,17 +22,61 @@ pub const TAXI_STATES: usize = 3 + STATES;
 const AIRCRAFT: usize = 3;
 type TaxiState = [f64; TAXI_STATES];
 
-/// Each state's allowed error is the tolerance times its size, and never less than the
-/// tolerance times this floor: the gear's typical sizes in an oscillation (as in its own
-/// simulation), a millimetre-per-second, milliradian scale for the airframe's lateral
-/// motion, a metre for the distance along the runway and a metre per second for the
-/// forward speed.
-const ERROR_FLOOR: TaxiState = [
-    1e-3, 3e-1, 3e-4, // ψ, ψ̇, y₁
-    1e-3, 1e-3, 1e-3, 1.0, 1e-3, 3e-4, 3e-4, 1.0, // v, r, ψ_A, X, Y, y_L, y_R, u
+/// The oscillating states (the gear's ψ, ψ̇, y₁ and the aircraft's v, r, y_L, y_R) and
+/// their typical sizes in a shimmy oscillation of ψ = 1 mrad (the gear's as in its own
+/// simulation; the aircraft's from the taxi run, where v and r oscillate at about 2 % of
+/// ψ, in m/s and rad/s; the main tyres' deflections oscillate at 3·10⁻⁵ of ψ but keep a
+/// slow part that outlasts a decaying oscillation, so their scale is 3 µm, where they do
+/// not set the magnitude the gear's error is measured against).
+const OSCILLATING: [(usize, f64); 7] = [
+    (0, 1e-3),
+    (1, 3e-1),
+    (2, 3e-4),
+    (AIRCRAFT + LATERAL_VELOCITY, 2e-5),
+    (AIRCRAFT + YAW_RATE, 2e-5),
+    (AIRCRAFT + crate::LEFT_TYRE, 3e-6),
+    (AIRCRAFT + crate::RIGHT_TYRE, 3e-6),
 ];
+/// The states that only integrate the others (heading, position, speed), each against
+/// its own size with a floor: their errors do not act back on the oscillation.
+const INTEGRATED: [(usize, f64); 4] = [
+    (AIRCRAFT + crate::HEADING, 1e-6),
+    (AIRCRAFT + crate::EAST, 1.0),
+    (AIRCRAFT + crate::NORTH, 1e-6),
+    (AIRCRAFT + FORWARD_SPEED, 1.0),
+];
+/// As in the gear's simulation: the smallest magnitude the oscillating states' error is
+/// measured against, far below any disturbance that matters.
+const SMALLEST_MAGNITUDE: f64 = 1e-150;
 const INITIAL_STEP: f64 = 1e-4;
+const MAX_STEP: f64 = 0.05;
 const MAX_ATTEMPTS: u64 = 50_000_000;
+
+/// The step's scaled error (accept when ≤ 1). The oscillating states share one magnitude,
+/// each in its own scale, with no absolute floor, as the gear's own simulation does: a
+/// disturbance decays far below any floor before it grows again above the onset, and a
+/// floor would switch the error control off there and leave the result to the output
+/// grid. Each group's norm is an RMS over its own states (not diluted by the others').
+fn error_norm(result: &integrator::StepResult<TAXI_STATES>, x: &TaxiState, tolerance: f64) -> f64 {
+    let size = |i: usize| x[i].abs().max(result.x_new[i].abs());
+    let magnitude = OSCILLATING
+        .iter()
+        .map(|&(i, scale)| size(i) / scale)
+        .fold(0.0, f64::max)
+        .max(SMALLEST_MAGNITUDE);
+    let group = |weights: TaxiState, count: usize| {
+        result.error_norm(&weights) * (TAXI_STATES as f64 / count as f64).sqrt()
+    };
+    let mut oscillating = [0.0; TAXI_STATES];
+    for &(i, scale) in &OSCILLATING {
+        oscillating[i] = 1.0 / (tolerance * scale * magnitude);
+    }
+    let mut integrated = [0.0; TAXI_STATES];
+    for &(i, floor) in &INTEGRATED {
+        integrated[i] = 1.0 / (tolerance * size(i).max(floor));
+    }
+    group(oscillating, OSCILLATING.len()).max(group(integrated, INTEGRATED.len()))
+}
 
 /// A straight taxi run: where it starts and what the pilot does.
 #[derive(Debug, Clone, PartialEq)]
@@ -152,7 +198,8 @@ impl TaxiRun {
         let method = Method::DormandPrince853;
         let (smallest, largest) = method.step_factor_limits();
         let tolerance = self.gear.tolerance;
-        let outputs = (duration / interval).round().max(1.0) as usize;
+        // The grid of `shimmy simulate`: t = k·interval up to the duration.
+        let outputs = sample_count(duration, interval) - 1;
         let mut history = TaxiHistory::default();
         let record = |history: &mut TaxiHistory, t: f64, x: &TaxiState| {
             let (_, _, loads) = evaluate(x);
@@ -166,24 +213,17 @@ impl TaxiRun {
         let mut h = INITIAL_STEP;
         let mut attempts = 0u64;
         for k in 1..=outputs {
-            let t_out = if k == outputs {
-                duration
-            } else {
-                k as f64 * interval
-            };
+            let t_out = k as f64 * interval;
             while t < t_out {
                 attempts += 1;
                 if attempts > MAX_ATTEMPTS {
                     return Err(format!("no progress at t = {t} s: the run is too stiff"));
                 }
+                h = h.min(MAX_STEP);
                 let lands = t + h >= t_out;
                 let step = if lands { t_out - t } else { h };
                 let result = integrator::step(method, &mut f, t, &x, &k1, step);
-                let weights: TaxiState = std::array::from_fn(|i| {
-                    let size = x[i].abs().max(result.x_new[i].abs()).max(ERROR_FLOOR[i]);
-                    1.0 / (tolerance * size)
-                });
-                let err = result.error_norm(&weights);
+                let err = error_norm(&result, &x, tolerance);
                 if !err.is_finite() {
                     return Err(format!("the state is not finite at t = {t} s"));
                 }
@@ -193,6 +233,12 @@ impl TaxiRun {
                     t = if lands { t_out } else { t + step };
                     x = result.x_new;
                     k1 = result.k_new;
+                    // Braking to a stop: the step that crosses u = 0 ends at rest (the
+                    // equations hold u there), not a little backwards.
+                    if x[AIRCRAFT + FORWARD_SPEED] < 0.0 {
+                        x[AIRCRAFT + FORWARD_SPEED] = 0.0;
+                        k1 = f(t, &x);
+                    }
                     // A step cut short to land on the grid does not shrink the next.
                     h = if lands {
                         h.max(step * factor)
@@ -268,10 +314,45 @@ mod tests {
             gear.advance_to(*t).unwrap();
             worst = worst.max((gear.state()[0] - x[0]).abs());
         }
-        assert!(worst < 1e-7, "{worst}");
+        assert!(worst < 1e-8, "{worst}");
         // It oscillates: the comparison is not between two zeros.
         let psi = h.column(0);
         assert!(psi.iter().any(|p| *p < -1e-3), "{psi:?}");
+    }
+
+    /// The result does not depend on the output grid: through the onset the disturbance
+    /// decays to 1e-46 rad before it grows into the shimmy, and the error control must
+    /// hold all the way down (with an absolute floor the run on a 20 ms grid came out
+    /// 160 times smaller at 40 s, and its shimmy a second late).
+    #[test]
+    fn the_run_through_the_onset_does_not_depend_on_the_output_grid() {
+        let mut taxi = run((0.5f64).to_radians());
+        (taxi.taxi_speed0, taxi.controls.acceleration) = (10.0, 1.0 / 3.0);
+        let fine = taxi.simulate(60.0, 0.002).unwrap();
+        let coarse = taxi.simulate(60.0, 0.02).unwrap();
+        for t in [40.0, 57.5] {
+            let (i, j) = ((t / 0.002) as usize, (t / 0.02) as usize);
+            assert_eq!(fine.times[i], coarse.times[j]);
+            let (a, b) = (fine.states[i][0], coarse.states[j][0]);
+            assert!((a - b).abs() <= 1e-6 * a.abs(), "t = {t}: {a} vs {b}");
+        }
+        let psi = coarse.column(0);
+        assert!(psi[(40.0 / 0.02) as usize].abs() < 1e-40);
+        assert!(psi[(57.5 / 0.02) as usize].abs() > 0.1);
+    }
+
+    /// Braking to a stop ends at rest, not a little backwards (the gear takes V ≥ 0).
+    #[test]
+    fn braking_to_a_stop_ends_at_rest() {
+        let mut taxi = run(0.0);
+        (taxi.taxi_speed0, taxi.controls.acceleration) = (5.0, -5.0);
+        let h = taxi.simulate(2.0, 0.1).unwrap();
+        let v = h.column(AIRCRAFT + FORWARD_SPEED);
+        assert!(v.iter().all(|&u| u >= 0.0), "{v:?}");
+        assert_eq!(*v.last().unwrap(), 0.0);
+        // Stopped after 1 s: 2.5 m travelled.
+        let x = h.column(AIRCRAFT + crate::EAST);
+        assert!((x.last().unwrap() - 2.5).abs() < 1e-9, "{x:?}");
     }
 
     #[test]
