@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="NoseGearShimmy" guid="{eba41faf-74a8-7bc5-670d-7d1f11ede01c}" description="Aircraft nose-landing-gear shimmy: torsional gear with Somieski, von Schlippe or Magic Formula tyre" version="0.1.0" generationTool="nose-gear-shimmy 0.1.0" generationDateAndTime="2026-01-01T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="NoseGearShimmy" guid="{f6b4d7ec-ae0f-439a-a831-e2dd21974899}" description="Aircraft nose-landing-gear shimmy: torsional gear with Somieski, von Schlippe or Magic Formula tyre" version="0.1.0" generationTool="nose-gear-shimmy 0.1.0" generationDateAndTime="2026-01-01T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="NoseGearShimmy" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m/s">
@@ -84,7 +84,7 @@
     <ScalarVariable name="Ms" valueReference="8" description="Tyre moment about the swivel axis Ms = Mz - e Fy" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="Md" valueReference="9" description="Tyre damping moment Md = -(kappa/max(V, vMin)) a^2 cFalpha Fz psiDot" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="Md" valueReference="9" description="Tyre damping moment Md = -(kappa/max(V, vMin)) a^2 cFalpha Fz (psiDot + yawRate)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="s" valueReference="10" description="Distance rolled since the start" causality="output" variability="continuous" initial="calculated">
@@ -193,17 +193,17 @@
   <ModelStructure>
     <Outputs>
       <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
+      <Unknown index="4" dependencies="16 17"/>
       <Unknown index="5" dependencies=""/>
       <Unknown index="6" dependencies=""/>
       <Unknown index="7" dependencies="2"/>
       <Unknown index="8" dependencies="2"/>
       <Unknown index="9" dependencies="2"/>
-      <Unknown index="10" dependencies="1 2"/>
+      <Unknown index="10" dependencies="1 2 16 17"/>
       <Unknown index="11" dependencies=""/>
       <Unknown index="12" dependencies="2"/>
       <Unknown index="13" dependencies="2"/>
-      <Unknown index="14" dependencies="17 18"/>
+      <Unknown index="14" dependencies="16 17 18"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="3" dependencies="37"/>

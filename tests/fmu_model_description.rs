@@ -104,7 +104,9 @@ fn model_structure_lists_exactly_the_outputs_in_order() {
             assert_eq!(causalities[i - 1], "input");
         }
     }
-    // psi has no direct feedthrough; Md depends on V and Fz.
+    // psi has no direct feedthrough; Md = -(kappa/V) a^2 cFalpha Fz (psiDot + r) depends
+    // on V, Fz and the yaw rate, and, since a jump of the yaw rate or the steering angle
+    // makes psiDot jump (I_z (dpsiDot + dr) = c ddelta), psiDot and Md on both.
     let names = attributes(&xml, "ScalarVariable", "name");
     let idx = |name: &str| names.iter().position(|n| n == name).unwrap() + 1;
     let dep_of = |name: &str| {
@@ -115,7 +117,16 @@ fn model_structure_lists_exactly_the_outputs_in_order() {
         .clone()
     };
     assert_eq!(dep_of("psi"), "");
-    assert_eq!(dep_of("Md"), format!("{} {}", idx("V"), idx("Fz")));
+    let list = |names: &[&str]| {
+        let mut i: Vec<usize> = names.iter().map(|n| idx(n)).collect();
+        i.sort_unstable();
+        i.iter()
+            .map(|i| i.to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    assert_eq!(dep_of("Md"), list(&["V", "Fz", "yawRate", "steeringAngle"]));
+    assert_eq!(dep_of("psiDot"), list(&["yawRate", "steeringAngle"]));
 }
 
 #[test]

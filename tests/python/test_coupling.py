@@ -45,12 +45,43 @@ def test_the_coupling_inputs_and_airframe_loads_are_declared(archive):
     for name in COUPLING:
         assert float(by_name[name].start) == 0.0
     # MzAirframe = c (psiDot - der(steeringAngle)) + k(psi - steeringAngle) - steeringTorque
-    # depends directly on the steering angle and torque, and on no other input.
+    # depends directly on the steering angle and torque, and on the yaw rate through
+    # psiDot, which jumps with a jump of the yaw rate or the steering angle (the wheel
+    # keeps its momentum: I_z (dpsiDot + dr) = c ddelta); on no other input.
     direct = {}
     for u in md.outputs:
         direct[u.variable.name] = sorted(d.name for d in (u.dependencies or []))
-    assert direct["MzAirframe"] == ["steeringAngle", "steeringTorque"]
+    assert direct["MzAirframe"] == ["steeringAngle", "steeringTorque", "yawRate"]
+    assert direct["psiDot"] == ["steeringAngle", "yawRate"]
     assert direct["FxAirframe"] == direct["FyAirframe"] == direct["Fy"] == ["Fz"]
+
+
+def test_a_yaw_rate_set_between_steps_moves_psi_dot_at_once(fmu):
+    """Through FMPy, as a master that gives no derivatives would: yawRate set from 0 to
+    0.2 rad/s and steeringAngle to 0.05 rad between two steps changes psiDot at once by
+    -0.2 + c 0.05 / I_z (defaults c = 10 N m s/rad, I_z = 1 kg m^2: +0.3), psi not at
+    all; setting the same values again changes nothing."""
+    from fmpy.fmi2 import FMU2Slave
+    md = fmpy.read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(fmu),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="jump")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setReal([vr["V"], vr["psi0"]], [20.0, 0.01])
+    s.exitInitializationMode()
+    for k in range(7):
+        s.doStep(k * 1e-3, 1e-3)
+    psi, psi_dot = s.getReal([vr["psi"], vr["psiDot"]])
+    s.setReal([vr["yawRate"], vr["steeringAngle"]], [0.2, 0.05])
+    after = s.getReal([vr["psi"], vr["psiDot"]])
+    assert after[0] == psi
+    assert after[1] == pytest.approx(psi_dot - 0.2 + 10.0 * 0.05 / 1.0, abs=1e-15)
+    s.setReal([vr["yawRate"], vr["steeringAngle"]], [0.2, 0.05])
+    assert s.getReal([vr["psi"], vr["psiDot"]]) == after
+    s.terminate()
+    s.freeInstance()
 
 
 def test_both_archives_give_the_coupling_the_same_value_references(fmu):

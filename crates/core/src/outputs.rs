@@ -83,9 +83,11 @@ declare_outputs! {
     psi: Psi = 2, "psi", "rad", Some("deg"),
         "Yaw (torsion) angle of the gear about the swivel axis",
         feedthrough &[], initial InitialDependencies::Listed(&["psi0"]);
+    // A jump of the yaw rate or the steering angle is an impulse: ψ̇ jumps with it
+    // (model::yaw_rate_jump).
     psi_dot: PsiDot = 3, "psiDot", "rad/s", Some("deg/s"),
         "Yaw rate",
-        feedthrough &[], initial InitialDependencies::Listed(&["psiDot0"]);
+        feedthrough &["yawRate", "steeringAngle"], initial InitialDependencies::Listed(&["psiDot0"]);
     /// Front-contact lateral deflection y₁.
     y: Y = 4, "y", "m", None,
         "Lateral tyre deflection at the front contact point (y1)",
@@ -107,10 +109,10 @@ declare_outputs! {
         "Tyre moment about the swivel axis Ms = Mz - e Fy",
         feedthrough &["Fz"],
         initial InitialDependencies::TyreLoads { side_force: true, aligning_moment: true };
-    /// M_d = −(κ/max(V, V_min)) a² c_Fα F_z ψ̇.
+    /// M_d = −(κ/max(V, V_min)) a² c_Fα F_z (ψ̇ + r).
     damping_moment: Md = 9, "Md", "N.m", None,
-        "Tyre damping moment Md = -(kappa/max(V, vMin)) a^2 cFalpha Fz psiDot",
-        feedthrough &["V", "Fz"],
+        "Tyre damping moment Md = -(kappa/max(V, vMin)) a^2 cFalpha Fz (psiDot + yawRate)",
+        feedthrough &["V", "Fz", "yawRate", "steeringAngle"],
         initial InitialDependencies::Listed(&["V", "Fz", "kappa", "vMin", "a", "cFalpha", "psiDot0"]);
     /// Travelled distance s = ∫V dt.
     distance: Distance = 10, "s", "m", None,
@@ -129,7 +131,7 @@ declare_outputs! {
     /// c (ψ̇ − δ̇) + k(ψ − δ) − T_s: what the structure and the steering pass on.
     mz_airframe: MzAirframe = 13, "MzAirframe", "N.m", None,
         "The gear's yaw moment on the airframe about the swivel axis: c (psiDot - der(steeringAngle)) + k(psi - steeringAngle) - steeringTorque",
-        feedthrough &["steeringAngle", "steeringTorque"],
+        feedthrough &["yawRate", "steeringAngle", "steeringTorque"],
         initial InitialDependencies::Listed(&[
             "steeringAngle", "steeringTorque", "c", "b0", "b1", "b2", "b3", "psi0", "psiDot0",
         ]);
