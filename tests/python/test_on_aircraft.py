@@ -12,7 +12,7 @@ nose_gear_shimmy = pytest.importorskip("nose_gear_shimmy")
 
 PSI0 = float(np.radians(0.5))
 ARGS = ["simulate", "--on-aircraft", "--speed-ramp", "15:21", "--duration", "6",
-        "--output-interval", "0.01", "--set", f"psi0={PSI0!r}"]
+        "--output-interval", "0.001", "--set", f"psi0={PSI0!r}"]
 
 
 def cli_columns(shimmy, args):
@@ -25,7 +25,7 @@ def cli_columns(shimmy, args):
 def test_the_cli_and_the_package_give_the_same_run_to_the_last_bit(shimmy):
     cli = cli_columns(shimmy, ARGS)
     py = nose_gear_shimmy.simulate(on_aircraft=True, speed_ramp=(15.0, 21.0), duration=6.0,
-                                   output_interval=0.01, set={"psi0": PSI0})
+                                   output_interval=0.001, set={"psi0": PSI0})
     assert list(py) == list(cli)
     for name in cli:
         assert py[name].tobytes() == cli[name].tobytes(), name
@@ -36,8 +36,9 @@ def test_the_speed_and_the_distance_follow_the_schedule(shimmy):
     runway 15 t + t²/2 (cos of the heading differs from 1 by less than 1e-6)."""
     c = cli_columns(shimmy, ARGS)
     t = c["time"]
-    assert len(t) == 601 and t[-1] == 6.0
-    assert np.max(np.abs(c["V"] - (15.0 + t))) < 1e-12
+    assert len(t) == 6001 and t[-1] == 6.0
+    # (rounding accumulated over 6000 output steps)
+    assert np.max(np.abs(c["V"] - (15.0 + t))) < 1e-10
     assert np.max(np.abs(c["heading"])) < 1e-3
     assert np.max(np.abs(c["x"] - (15.0 * t + 0.5 * t * t))) < 1e-6 * 54.0
     # The structure's moment on the airframe at t = 0, by the default stiffness
@@ -57,8 +58,12 @@ def test_below_the_onset_it_decays_and_above_it_grows(shimmy):
     spread = lambda a, b: np.ptp(psi[(t >= a) & (t < b)])
     assert spread(2.5, 3.0) < spread(0.5, 1.0)
     assert spread(5.5, 6.0) > spread(4.0, 4.5)
-    # The airframe takes part: its yaw rate follows the gear at the same frequency.
-    assert np.max(np.abs(c["yawRate"][t > 5.0])) > 0
+    # The airframe takes part: its yaw rate oscillates at the shimmy frequency on the
+    # aircraft (hopf --on-aircraft: 47.09 Hz), counted by its zero crossings over 5..6 s.
+    r = c["yawRate"]
+    late = t >= 5.0
+    crossings = np.count_nonzero(np.diff(np.sign(r[late])) != 0)
+    assert abs(crossings / 2 - 47.09) <= 2, crossings
 
 
 @pytest.mark.parametrize("extra, message", [
@@ -75,6 +80,15 @@ def test_what_the_aircraft_provides_or_cannot_take_is_refused_by_name(shimmy, ex
 
 
 def test_the_package_refuses_alike():
+    with pytest.raises(ValueError, match="finite speed >= 0"):
+        nose_gear_shimmy.simulate(on_aircraft=True, speed_ramp=(5.0, -5.0), duration=2.0)
+    # What the command line accepts, the package does too: 0 for an aircraft's input,
+    # a steering command given as a constant ramp.
+    a = nose_gear_shimmy.simulate(on_aircraft=True, speed=20.0, duration=0.1,
+                                  inputs={"yawRate": 0.0, "steeringAngle": (0.05, 0.05)})
+    b = nose_gear_shimmy.simulate(on_aircraft=True, speed=20.0, duration=0.1,
+                                  inputs={"steeringAngle": 0.05})
+    assert a["psi"].tobytes() == b["psi"].tobytes()
     with pytest.raises(ValueError, match="constant steeringAngle"):
         nose_gear_shimmy.simulate(on_aircraft=True, speed=20.0, inputs={"vLat": 0.1})
     with pytest.raises(ValueError, match="nose-wheel load"):

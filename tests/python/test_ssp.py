@@ -520,23 +520,28 @@ def test_every_master_converges_to_the_monolithic_reference(runs, reference, cap
     path y at 1, 2, 5 and 10 ms. A Jacobi step holds each FMU's inputs over the step,
     which delays them by h/2 on average; at the shimmy frequency a signal delayed so
     differs from the true one by up to phi = omega h / 2 of its amplitude (0.15 at
-    1 ms). The aircraft's r is driven by the gear's loads through that delay, psi only
-    through the airframe's weak feedback on the gear (it moves the onset by 0.3 %): at
-    1 ms both within phi of their range. The path y integrates the side-slip v and the
+    1 ms). The aircraft's r is driven by the gear's loads through that delay: within phi
+    of its range. psi's own error grows with the oscillation (a phase error that
+    accumulates while the amplitude decays 700-fold and grows back): in each second of
+    the run within phi of psi's amplitude in that second. The path y integrates the side-slip v and the
     heading (y' = u sin(heading) + v cos(heading)), so its error is at most phi times
     the integral of |v| + u |heading|, the heading bounded by the integral of |r|:
     taken from the reference itself. And first order: halving the step from 2 to 1 ms
     halves every difference (ratio 1.6 to 2.5). FMPy's runner feeds every connection 0
     over the first step (the gear at V = 0 and F_z = 0, the aircraft without the gear's
     moment: an error of order h with a larger constant, which r and y carry through the
-    whole run): it is held to first order, and to the bound in psi only."""
+    whole run): it is held to first order, and to the bound in psi after the first
+    second."""
     step = 0.001
     phi = SHIMMY_OMEGA * step / 2
     t = reference["time"]
     heading_bound = np.cumsum(np.abs(reference["yawRate"])) * step
     path_bound = phi * np.sum(np.abs(reference["lateralVelocity"]) + reference["V"] * heading_bound) * step
-    bound = {"psi": phi * np.ptp(reference["psi"]), "yawRate": phi * np.ptp(reference["yawRate"]),
-             "y": path_bound}
+    last_second = reference["time"] > STOP - 1.0
+    # (psi's bound is per second: printed for the last, where its largest error is)
+    bound = {"psi": phi * np.max(np.abs(reference["psi"][last_second])),
+             "yawRate": phi * np.ptp(reference["yawRate"]), "y": path_bound}
+    seconds = [(a, a + 1.0) for a in range(int(STOP))]
     m = int(round(SAMPLE / step))
     sampled = {k: v[m::m] for k, v in reference.items()}
     lines = ["", "max |difference| from the monolithic reference (10 ms samples, 0..6 s)",
@@ -548,8 +553,14 @@ def test_every_master_converges_to_the_monolithic_reference(runs, reference, cap
             assert np.allclose(r["time"], sampled["time"], rtol=0, atol=1e-9)
             d[h] = {k: np.max(np.abs(r[k] - sampled[k])) for k in COMPARED}
             lines.append(f"{master:9} {h * 1e3:>8g}" + "".join(f" {d[h][k]:11.3e}" for k in COMPARED))
-        for k in ("psi",) if master == "fmpy" else COMPARED:
-            assert d[step][k] <= bound[k], (master, k, d[step][k], bound[k])
+        r = runs(master, step)
+        for a, b in seconds[1:] if master == "fmpy" else seconds:
+            window = (r["time"] > a) & (r["time"] <= b)
+            error = np.max(np.abs(r["psi"][window] - sampled["psi"][window]))
+            assert error <= phi * np.max(np.abs(sampled["psi"][window])), (master, a, error)
+        if master != "fmpy":
+            for k in ("yawRate", "y"):
+                assert d[step][k] <= bound[k], (master, k, d[step][k], bound[k])
         for k in COMPARED:
             assert 1.6 < d[0.002][k] / d[step][k] < 2.5, (master, k, d[0.002][k] / d[step][k])
     lines.append(f"{'bound':9} {step * 1e3:>8g}" + "".join(f" {bound[k]:11.3e}" for k in COMPARED))

@@ -277,14 +277,27 @@ def _simulate_on_aircraft(speed, ramp, duration, load, psi0_deg, output_interval
     duration = _num("duration", duration)
     if ramp is None:
         v0, rate = _num("speed", speed), 0.0
+        ends = [("speed", v0)]
     else:
         v0 = ramp[0]
         rate = (ramp[1] - ramp[0]) / duration if duration > 0 else 0.0
+        ends = [("speed_ramp start", ramp[0]), ("speed_ramp end", ramp[1])]
+    for name, v in ends:
+        if not (math.isfinite(v) and v >= 0.0):
+            raise ValueError(f"{name} must be a finite speed >= 0 m/s, got {v}")
+    # As the command line: a constant steering command; the other inputs are the
+    # aircraft's, and may only be given as 0.
     steering = 0.0
     for name, value in (inputs or {}).items():
-        if name != "steeringAngle" or isinstance(value, tuple):
-            raise ValueError(f"on_aircraft: inputs may only hold a constant steeringAngle (the steering command), not {name!r}={value!r}")
-        steering = _num("inputs['steeringAngle']", value)
+        start, end = value if isinstance(value, tuple) else (value, value)
+        start = _num(f"inputs[{name!r}]", start)
+        end = _num(f"inputs[{name!r}]", end)
+        if name == "steeringAngle" and start == end:
+            steering = start
+        elif name == "steeringAngle":
+            raise ValueError("on_aircraft takes a constant steering command (inputs={'steeringAngle': VALUE})")
+        elif start != 0.0 or end != 0.0:
+            raise ValueError(f"on_aircraft: inputs may only hold a constant steeringAngle (the steering command); {name} is the aircraft's")
     settings = _settings(set)
     if psi0_deg is not None:
         settings.append(("psi0", math.radians(_num("psi0_deg", psi0_deg))))
