@@ -77,6 +77,12 @@ pub struct Coupling {
     pub steering_torque: Ramp,
 }
 
+/// Whether two input values are equal to within a few rounding units: an input ramped
+/// by its derivative and then set to where the ramp had got to continues it.
+fn within_rounding(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs())
+}
+
 /// How much ψ̇ jumps when the airframe's yaw rate or the steering angle jumps from `before`
 /// to `after` at one instant (a master holds its inputs over a communication step and
 /// gives no derivatives, so each new value is a jump). ψ is the gear's yaw relative to
@@ -88,11 +94,10 @@ pub struct Coupling {
 /// ramp had got to) are none.
 pub fn yaw_rate_jump(p: &Parameters, before: &Coupling, after: &Coupling) -> f64 {
     let jump = |a: Ramp, b: Ramp| {
-        let d = b.value - a.value;
-        if d.abs() <= 4.0 * f64::EPSILON * a.value.abs().max(b.value.abs()) {
+        if within_rounding(a.value, b.value) {
             0.0
         } else {
-            d
+            b.value - a.value
         }
     };
     let (r, delta) = (
@@ -250,7 +255,7 @@ impl Inputs {
     /// Whether these inputs continue `other` (both referred to the same instant): every
     /// value and rate equal to within a few rounding units.
     pub fn continues(&self, other: &Inputs) -> bool {
-        let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs());
+        let close = within_rounding;
         let ramps_close = self
             .coupling
             .ramps()
@@ -349,6 +354,16 @@ impl Drive {
     pub fn at(p: &Parameters, inputs: &Inputs, t: f64) -> Self {
         let steady = Drive::steady(p, inputs.speed_at(t), inputs.load_at(t));
         steady.coupled(&inputs.coupling, t - inputs.t_ref)
+    }
+
+    /// [`Drive::at`] when the inputs couple the gear to a moving airframe, else the steady
+    /// drive: on fixed ground the coupling terms are all 0 and the two are the same.
+    #[inline(always)]
+    pub fn of(p: &Parameters, inputs: &Inputs, t: f64, coupled: bool) -> Self {
+        match coupled {
+            true => Drive::at(p, inputs, t),
+            false => Drive::steady(p, inputs.speed_at(t), inputs.load_at(t)),
+        }
     }
 
     /// Speed and load held at the given values, the airframe at rest.

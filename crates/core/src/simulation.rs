@@ -408,11 +408,7 @@ impl Simulation {
 
     fn outputs_at(&self, t: f64, x: &State) -> Outputs {
         let p = &self.params;
-        // On fixed ground the coupling terms are all 0: the steady drive is the same.
-        let drive = match self.coupled {
-            true => model::Drive::at(p, &self.inputs, t),
-            false => model::Drive::steady(p, self.inputs.speed_at(t), self.inputs.load_at(t)),
-        };
+        let drive = model::Drive::of(p, &self.inputs, t, self.coupled);
         let (loads, swivel_moment, damping_moment) =
             model::loads_at(p, self.tyre.as_ref(), self.regime, &drive, x);
         // libm's, not the platform's: the same bits on Linux and Windows.
@@ -492,10 +488,7 @@ impl Simulation {
         let inputs = &self.inputs;
         let stats = &mut self.stats;
         let locate_kinks = self.options.locate_kinks;
-        let drive_at = move |t: f64| match COUPLED {
-            true => model::Drive::at(p, inputs, t),
-            false => model::Drive::steady(p, inputs.speed_at(t), inputs.load_at(t)),
-        };
+        let drive_at = move |t: f64| model::Drive::of(p, inputs, t, COUPLED);
         // Held inputs (no ramp) give the same drive at every stage: work it out once.
         let held =
             (inputs.speed_rate == 0.0 && inputs.load_rate == 0.0 && inputs.coupling.is_held())
