@@ -3,7 +3,7 @@ use super::{CliError, CliResult, ModelArgs};
 use clap::Args;
 use nose_gear_shimmy::onset::{hopf_points, unstable_roots, DEFAULT_SCAN};
 use nose_gear_shimmy::time_history::DEFAULT_LOAD;
-use shimmy_aircraft::on_aircraft::hopf_points_on_aircraft;
+use shimmy_aircraft::on_aircraft::onset_on_aircraft;
 
 #[derive(Args)]
 pub struct HopfArgs {
@@ -34,11 +34,10 @@ fn on_aircraft(args: &HopfArgs) -> CliResult {
     let p = args.model.parameters()?;
     let aircraft = args.aircraft.parameters()?;
     let range = (args.from, args.to);
-    let coupled = hopf_points_on_aircraft(&p, &aircraft, range)
-        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let first_coupled =
+        onset_on_aircraft(&p, &aircraft, range).map_err(|e| CliError::Usage(e.to_string()))?;
     let load = aircraft.nose_load();
     let rigid = hopf_points(&p, load, range).map_err(|e| CliError::Usage(e.to_string()))?;
-    let first_coupled = coupled.iter().find(|h| h.growth_rate_slope > 0.0);
     let first_rigid = rigid.iter().find(|h| h.destabilising());
     let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
     if args.json {

@@ -7,7 +7,7 @@ use nose_gear_shimmy::analysis::plot;
 use nose_gear_shimmy::analysis::time_plot::TaxiFigure;
 use nose_gear_shimmy::csv_output::write_row;
 use nose_gear_shimmy::params::Parameters;
-use shimmy_aircraft::on_aircraft::{hopf_points_on_aircraft, Controls};
+use shimmy_aircraft::on_aircraft::{onset_on_aircraft, Controls};
 use shimmy_aircraft::taxi::{TaxiRun, TAXI_STATES};
 use shimmy_aircraft::AircraftParams;
 use std::io::{BufWriter, Write};
@@ -43,6 +43,37 @@ impl AircraftArgs {
     }
 }
 
+/// Writes the table (a header line, then the rows in the shortest form that reads back
+/// to each number) to `csv`, or to standard output. A file is written beside its target
+/// and renamed: a failed write leaves no half table.
+fn write_table<R: AsRef<[f64]>>(
+    csv: Option<&Path>,
+    header: &str,
+    rows: impl IntoIterator<Item = R>,
+) -> CliResult {
+    let write = |out: &mut dyn Write| -> std::io::Result<()> {
+        writeln!(out, "{header}")?;
+        let mut number = zmij::Buffer::new();
+        for row in rows {
+            write_row(out, &mut number, row.as_ref())?;
+        }
+        out.flush()
+    };
+    let failed = |e: std::io::Error| CliError::Failed(format!("cannot write output: {e}"));
+    let Some(path) = csv else {
+        return write(&mut BufWriter::new(std::io::stdout().lock())).map_err(failed);
+    };
+    let partial = path.with_extension("csv.partial");
+    let file = std::fs::File::create(&partial)
+        .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", partial.display())))?;
+    if let Err(e) = write(&mut BufWriter::new(file)) {
+        let _ = std::fs::remove_file(&partial);
+        return Err(failed(e));
+    }
+    std::fs::rename(&partial, path)
+        .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))
+}
+
 /// What `simulate --on-aircraft` was asked for.
 pub struct TaxiRequest<'a> {
     pub gear: Parameters,
@@ -76,41 +107,19 @@ pub fn simulate(request: TaxiRequest) -> CliResult {
     let mut names: Vec<&str> = vec!["time"];
     names.extend(TaxiRun::state_names());
     names.extend(["FyAirframe", "MzAirframe"]);
-    let write = |out: &mut dyn Write| -> std::io::Result<()> {
-        writeln!(out, "{}", names.join(","))?;
-        let mut number = zmij::Buffer::new();
-        let mut row = [0.0; 1 + TAXI_STATES + 2];
-        for ((t, x), loads) in history
-            .times
-            .iter()
-            .zip(&history.states)
-            .zip(&history.loads)
-        {
+    let rows = history
+        .times
+        .iter()
+        .zip(&history.states)
+        .zip(&history.loads)
+        .map(|((t, x), loads)| {
+            let mut row = [0.0; 1 + TAXI_STATES + 2];
             row[0] = *t;
             row[1..=TAXI_STATES].copy_from_slice(x);
             row[TAXI_STATES + 1..].copy_from_slice(loads);
-            write_row(out, &mut number, &row)?;
-        }
-        out.flush()
-    };
-    let failed = |e: std::io::Error| CliError::Failed(format!("cannot write output: {e}"));
-    match request.csv {
-        Some(path) => {
-            // Written beside the target and renamed: a failed write leaves no half file.
-            let partial = path.with_extension("csv.partial");
-            let file = std::fs::File::create(&partial).map_err(|e| {
-                CliError::Failed(format!("cannot write {}: {e}", partial.display()))
-            })?;
-            let written = write(&mut BufWriter::new(file));
-            if let Err(e) = written {
-                let _ = std::fs::remove_file(&partial);
-                return Err(failed(e));
-            }
-            std::fs::rename(&partial, path)
-                .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
-        }
-        None => write(&mut BufWriter::new(std::io::stdout().lock())).map_err(failed)?,
-    }
+            row
+        });
+    write_table(request.csv, &names.join(","), rows)?;
     if let Some(path) = request.plot {
         let index = |name: &str| TaxiRun::state_names().iter().position(|n| *n == name);
         let (Some(psi), Some(r), Some(y)) = (index("psi"), index("yawRate"), index("y")) else {
@@ -127,9 +136,9 @@ pub fn simulate(request: TaxiRequest) -> CliResult {
         let v_end = v0 + rate * request.duration;
         let range = (v0.min(v_end), v0.max(v_end));
         let onset = if range.1 > range.0 {
-            hopf_points_on_aircraft(&run.gear, &run.aircraft, range)
+            onset_on_aircraft(&run.gear, &run.aircraft, range)
                 .ok()
-                .and_then(|points| points.into_iter().find(|h| h.growth_rate_slope > 0.0))
+                .flatten()
                 .map(|h| ((h.speed - v0) / rate, h.speed))
         } else {
             None
@@ -181,16 +190,15 @@ pub fn onset_curve(request: OnsetCurveRequest) -> CliResult {
             .set(request.param, value)
             .map_err(|e| CliError::Usage(format!("--param {}: {e}", request.param)))?;
         let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
-        let coupled = hopf_points_on_aircraft(&request.gear, &aircraft, request.speeds)
+        let on = onset_on_aircraft(&request.gear, &aircraft, request.speeds)
             .map_err(|e| CliError::Usage(e.to_string()))?;
         let rigid = hopf_points(&request.gear, aircraft.nose_load(), request.speeds)
             .map_err(|e| CliError::Usage(e.to_string()))?;
-        let on = coupled.iter().find(|h| h.growth_rate_slope > 0.0);
         let off = rigid.iter().find(|h| h.destabilising());
         rows.push([
             value,
-            on.map_or(f64::NAN, |h| h.speed),
-            on.map_or(f64::NAN, |h| hz(h.omega)),
+            on.as_ref().map_or(f64::NAN, |h| h.speed),
+            on.as_ref().map_or(f64::NAN, |h| hz(h.omega)),
             aircraft.nose_load(),
             off.map_or(f64::NAN, |h| h.speed),
             off.map_or(f64::NAN, |h| hz(h.omega)),
@@ -200,23 +208,7 @@ pub fn onset_curve(request: OnsetCurveRequest) -> CliResult {
         "{},onset_on_aircraft,frequency_on_aircraft_hz,nose_load,onset_rigid_mount,frequency_rigid_mount_hz",
         request.param
     );
-    let write = |out: &mut dyn Write| -> std::io::Result<()> {
-        writeln!(out, "{header}")?;
-        let mut number = zmij::Buffer::new();
-        for row in &rows {
-            write_row(out, &mut number, row)?;
-        }
-        out.flush()
-    };
-    let failed = |e: std::io::Error| CliError::Failed(format!("cannot write output: {e}"));
-    match request.csv {
-        Some(path) => {
-            let file = std::fs::File::create(path)
-                .map_err(|e| CliError::Failed(format!("cannot write {}: {e}", path.display())))?;
-            write(&mut BufWriter::new(file)).map_err(failed)?;
-        }
-        None => write(&mut BufWriter::new(std::io::stdout().lock())).map_err(failed)?,
-    }
+    write_table(request.csv, &header, &rows)?;
     if let Some(path) = request.plot {
         let series = |column: usize| -> Vec<(f64, f64)> {
             rows.iter()
@@ -255,19 +247,17 @@ pub fn onset_curve(request: OnsetCurveRequest) -> CliResult {
             1,
         );
         // The aircraft as given, when the range holds it.
-        if let (Some(value), Ok(given)) = (
+        if let (Some(value), Ok(Some(h))) = (
             request.aircraft.get(request.param),
-            hopf_points_on_aircraft(&request.gear, &request.aircraft, request.speeds),
+            onset_on_aircraft(&request.gear, &request.aircraft, request.speeds),
         ) {
-            if let Some(h) = given.iter().find(|h| h.growth_rate_slope > 0.0) {
-                if (from.min(to)..=from.max(to)).contains(&value) {
-                    speed.add(
-                        &format!("this aircraft, {} = {value}", request.param),
-                        vec![(value, h.speed)],
-                        LineStyle::Markers,
-                        6,
-                    );
-                }
+            if (from.min(to)..=from.max(to)).contains(&value) {
+                speed.add(
+                    &format!("this aircraft, {} = {value}", request.param),
+                    vec![(value, h.speed)],
+                    LineStyle::Markers,
+                    6,
+                );
             }
         }
         let mut frequency = Panel::new("Shimmy frequency at the onset", &label, "frequency (Hz)");

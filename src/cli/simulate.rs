@@ -65,11 +65,7 @@ pub struct SimulateArgs {
 /// others are the aircraft's motion).
 fn steering_command(coupling: &Coupling) -> Result<f64, CliError> {
     let mut steering = 0.0;
-    let mut coupling = *coupling;
-    for (index, name) in COUPLING_NAMES.iter().enumerate() {
-        let Some(ramp) = coupling.ramp_mut(index).copied() else {
-            continue;
-        };
+    for (name, ramp) in COUPLING_NAMES.iter().zip(coupling.ramps()) {
         let set = ramp.value != 0.0 || ramp.rate != 0.0;
         match (*name, set) {
             (_, false) => {}

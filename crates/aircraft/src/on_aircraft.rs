@@ -158,6 +158,18 @@ impl Joined<'_> {
     }
 }
 
+/// The onset on the aircraft: the first crossing in `range` where stability is lost with
+/// speed (None if there is none).
+pub fn onset_on_aircraft(
+    gear: &Parameters,
+    aircraft: &AircraftParams,
+    range: (f64, f64),
+) -> Result<Option<Crossing>, OnsetError> {
+    Ok(hopf_points_on_aircraft(gear, aircraft, range)?
+        .into_iter()
+        .find(|h| h.growth_rate_slope > 0.0))
+}
+
 /// Every crossing of the imaginary axis of the gear on the aircraft between the speeds
 /// of `range`, with frequency and criticality, as [`shimmy_core::onset::hopf_points`]
 /// gives them on a rigid mount.

@@ -113,8 +113,10 @@ impl TaxiHistory {
 impl TaxiRun {
     /// The names of the states, as the FMUs call them where they output them.
     pub fn state_names() -> [&'static str; TAXI_STATES] {
-        let mut names = ["psi", "psiDot", "y1", "", "", "", "", "", "", "", ""];
-        names[AIRCRAFT..].copy_from_slice(&[
+        [
+            "psi",
+            "psiDot",
+            "y1",
             "lateralVelocity",
             "yawRate",
             "heading",
@@ -123,8 +125,7 @@ impl TaxiRun {
             "mainLeftDeflection",
             "mainRightDeflection",
             "V",
-        ]);
-        names
+        ]
     }
 
     /// Why the run cannot be made, if it cannot.
