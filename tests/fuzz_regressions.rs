@@ -229,6 +229,7 @@ fn a_tiny_alpha_m_gives_finite_loads_through_the_kink() {
         y1: 1e-12,
         s: 0.0,
         fz: 9000.0,
+        ground_drift: 0.0,
     };
     let inside = 0b1010; // above -alphaF and above -alphaM, below +alphaF and +alphaM
     let loads = Somieski::new(&p).loads(&p, &x, inside);

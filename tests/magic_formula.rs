@@ -160,6 +160,7 @@ fn contact(p: &Parameters, fz: f64, alpha: f64) -> ContactState {
         y1: p.sigma * alpha,
         s: 0.0,
         fz,
+        ground_drift: 0.0,
     }
 }
 

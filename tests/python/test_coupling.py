@@ -133,6 +133,50 @@ def test_the_kinematic_turn_leaves_the_tyre_undeflected(archive):
     assert r["MzAirframe"][-1] == pytest.approx(-torque, rel=1e-9)
 
 
+# von Schlippe's string (crates/core/src/tyre/von_schlippe.rs): Fy = G_F (y1 + y2),
+# Mz = G_M (y1 - y2), with the default foundation stiffness cvs.
+CVS = 1.2411e6
+G_F, G_M = CVS * (A + SIGMA), CVS * (A * A / 3.0 + SIGMA * (A + SIGMA))
+
+
+@pytest.mark.parametrize("kinematics", [1, 2])
+def test_von_schlippe_keeps_its_trace_on_the_ground_in_a_side_slip(archive, kinematics):
+    """Held at psi = 0 on a swivel side-slipping at beta = vLat/V: y1 settles at
+    -sigma beta and the trace drifts 2a beta across the frame before the rear point
+    meets it, y2 = -(sigma + 2a) beta, whichever the sign convention."""
+    side_slip = 0.3
+    beta = side_slip / V
+    r = run(archive, {"V": V, "tyreModel": 2, "vonSchlippeKinematics": kinematics,
+                      "psi0": 0.0, "vLat": side_slip, **HELD}, stop=0.2)
+    y1, y2 = -SIGMA * beta, -(SIGMA + 2 * A) * beta
+    assert r["Fy"][-1] == pytest.approx(G_F * (y1 + y2), rel=1e-6)
+    assert r["Mz"][-1] == pytest.approx(G_M * (y1 - y2), rel=1e-6)
+
+
+@pytest.mark.parametrize("kinematics", [1, 2])
+def test_von_schlippe_rolls_a_steady_turn_without_slip_undeflected(archive, kinematics):
+    """The slip-free steady turn (MODEL.md's check): the gear held at the kinematic-turn
+    yaw psi = (vLat - (e - a) yawRate)/V, where the front contact runs along the
+    wheel's heading. With the consistent signs (2) the ground's drift under the contact,
+    2a psi over the string's length, is what the wheel line turns the rear point by:
+    y1 = y2 = 0, no load. With the published signs (1) y2 = -4a psi. The caster is 0.3 m
+    so that the yaw rate's lever e - a is not 0."""
+    side_slip, yaw_rate, caster = 0.4, 0.2, 0.3
+    psi = (side_slip - (caster - A) * yaw_rate) / V
+    assert psi == pytest.approx(0.012, abs=1e-15)
+    torque = KAPPA / V * A * A * C_F_ALPHA * FZ * yaw_rate
+    r = run(archive, {"V": V, "tyreModel": 2, "vonSchlippeKinematics": kinematics,
+                      "e": caster, **HELD, "psi0": psi, "psiDot0": 0.0, "y0": 0.0,
+                      "vLat": side_slip, "yawRate": yaw_rate, "steeringAngle": psi,
+                      "steeringTorque": torque}, stop=0.2)
+    late = r["time"] > 0.02  # after the first 2a of travel the rear reads the turn's trace
+    y2 = 0.0 if kinematics == 2 else -4 * A * psi
+    scale = G_F * 4 * A * psi
+    assert np.abs(r["y"][late]).max() < 1e-9
+    assert np.abs(r["Fy"][late] - G_F * y2).max() < 1e-6 * scale
+    assert np.abs(r["Mz"][late] + G_M * y2).max() < 1e-6 * scale
+
+
 def test_a_steering_ramp_is_followed_and_both_standards_agree_to_the_bit(fmu):
     results = []
     for path in (fmu, fmu3_path()):

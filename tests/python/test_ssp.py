@@ -596,3 +596,41 @@ def test_libcosim_wall_time_of_a_60_s_taxi_at_1_ms(ssp, capsys):
     with capsys.disabled():
         print(f"\nlibcosim, 60 s taxi at 1 ms: {min(times):.2f} s wall (best of 3; all: "
               + ", ".join(f"{t:.2f}" for t in times) + ")")
+
+
+def test_a_von_schlippe_gear_on_the_aircraft_converges_at_first_order(unpacked, ssp, capsys):
+    """The same taxi with von Schlippe's tyre (consistent signs, `vonSchlippeKinematics`
+    2), whose trace the gear keeps on the ground while the airframe side-slips and yaws
+    over it (docs/model.md, "von Schlippe on a moving airframe"). Stepped as libcosim
+    steps it (the hand-coded Jacobi loop, which equals libcosim to the bit above) at 4, 2
+    and 1 ms: halving the step halves the differences in psi and the yaw rate (first
+    order, ratio 1.6 to 2.6), so the co-simulated run has a limit that does not depend on
+    the communication step. And the tyre is the one that acts: with these signs its onset
+    lies far above the taxi's 21 m/s (47 m/s on a rigid mount), so the shimmy that grows
+    with Somieski's tyre after 3.6 s dies out here."""
+    values = parameter_set(ssp)
+    gear = [p for p in values["gear"] if p[0] != "tyreModel"]
+    values = {**values, "gear": gear + [("tyreModel", "Integer", 2),
+                                        ("vonSchlippeKinematics", "Integer", 2)]}
+    steps = (0.004, 0.002, 0.001)
+    every = steps[0]
+    sampled = {}
+    for h in steps:
+        full = jacobi(unpacked, values, h, *SEMANTICS["libcosim"])
+        m = int(round(every / h))
+        sampled[h] = {k: v[m - 1::m] for k, v in full.items()}
+    d = [max_differences(sampled[a], sampled[b]) for a, b in zip(steps, steps[1:])]
+    lines = ["", "von Schlippe (consistent signs) on the aircraft, Jacobi at 4, 2, 1 ms:"]
+    for (a, b), row in zip(zip(steps, steps[1:]), d):
+        lines.append(f"  {a * 1e3:g}-{b * 1e3:g} ms: " + ", ".join(f"|d{k}| {row[k]:.3e}" for k in COMPARED))
+    with capsys.disabled():
+        print("\n".join(lines))
+    for k in ("psi", "yawRate"):
+        ratio = d[0][k] / d[1][k]
+        assert 1.6 < ratio < 2.6, (k, ratio, d)
+    somieski = run(ssp, "libcosim", 0.001, every=every)
+    last = lambda r: np.abs(r["psi"][r["time"] > STOP - 1]).max()
+    with capsys.disabled():
+        print(f"  max |psi| over the last second: {last(sampled[0.001]):.3e} rad "
+              f"(Somieski {last(somieski):.3e} rad)")
+    assert last(sampled[0.001]) < 1e-3 * last(somieski)

@@ -7,8 +7,9 @@
 //! heading and the ground position do not act back on the rest (they only integrate
 //! it), so they are left out of the linearisation, and the forward speed is the
 //! bifurcation parameter, held; the steering is held at 0. Memoryless
-//! tyres only: the nose tyre's memory (von Schlippe) would need its trace kept against
-//! the swivel point's path, which the coupled equations do not yet do.
+//! tyres only: von Schlippe's trace on the moving airframe drifts by an integral of the
+//! airframe's motion (docs/model.md), a state with a root at zero that the onset search
+//! does not yet set apart; the gear's own simulation keeps it.
 
 use crate::{rates as aircraft_rates, AircraftInputs, AircraftParams, STATES};
 use shimmy_core::hopf::{self, Crossing, System};
@@ -42,7 +43,7 @@ impl OnAircraft {
         aircraft.check().map_err(OnsetError::InvalidRange)?;
         if gear.tyre == TyreKind::VON_SCHLIPPE {
             return Err(OnsetError::InvalidRange(
-                "the onset on the aircraft is for the memoryless tyres (Somieski, Magic Formula): von Schlippe's trace is not yet kept against the swivel point's path".into(),
+                "the onset on the aircraft is for the memoryless tyres (Somieski, Magic Formula): von Schlippe's delay on a moving airframe is kept by the gear's own simulation, not by the joined equations (co-simulate the two FMUs for it, examples/taxi)".into(),
             ));
         }
         Ok(OnAircraft {

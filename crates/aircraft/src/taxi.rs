@@ -133,7 +133,7 @@ impl TaxiRun {
         self.gear.validate().map_err(|e| e.to_string())?;
         self.aircraft.check()?;
         if self.gear.tyre == TyreKind::VON_SCHLIPPE {
-            return Err("the taxi run as one system is for the memoryless tyres (Somieski, Magic Formula): von Schlippe's trace is not yet kept against the swivel point's path".into());
+            return Err("the taxi run as one system is for the memoryless tyres (Somieski, Magic Formula): von Schlippe's delay on a moving airframe is kept by the gear's own simulation, not by the joined equations (co-simulate the two FMUs for it, examples/taxi)".into());
         }
         let finite = [
             ("taxi speed", self.taxi_speed0),

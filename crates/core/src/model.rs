@@ -156,6 +156,16 @@ impl Coupling {
         }
     }
 
+    /// ∫₀^dt (v_P − lever·r) dτ: how far the ground under an airframe point `lever`
+    /// behind the swivel moves across the airframe in `dt` after the reference time
+    /// (exact: the inputs are linear in time).
+    pub fn ground_drift_after(&self, lever: f64, dt: f64) -> f64 {
+        let (v, r) = (self.lateral_velocity, self.yaw_rate);
+        let velocity = v.value - lever * r.value;
+        let acceleration = v.rate - lever * r.rate;
+        (velocity + 0.5 * acceleration * dt) * dt
+    }
+
     /// The same functions of time about a reference `dt` later.
     pub fn rebased(&self, dt: f64) -> Self {
         let move_by = |r: Ramp| Ramp {
@@ -312,13 +322,14 @@ impl Inputs {
     }
 }
 
-fn contact(x: &State, fz: f64) -> ContactState {
+fn contact(x: &State, fz: f64, ground_drift: f64) -> ContactState {
     ContactState {
         psi: x[PSI],
         psi_dot: x[PSI_DOT],
         y1: x[Y1],
         s: x[DISTANCE],
         fz,
+        ground_drift,
     }
 }
 
@@ -348,6 +359,9 @@ pub struct Drive {
     pub coupled: bool,
     /// The coupling inputs at this instant.
     pub motion: Motion<f64>,
+    /// How far the ground under the front contact has moved across the airframe
+    /// ([`ContactState::ground_drift`]); set by the simulation, which integrates it.
+    pub ground_drift: f64,
 }
 
 impl Drive {
@@ -376,6 +390,7 @@ impl Drive {
             inverse_inertia: 1.0 / p.iz,
             coupled: false,
             motion: Motion::default(),
+            ground_drift: 0.0,
         }
     }
 
@@ -425,7 +440,7 @@ pub fn evaluate_as<const COUPLED: bool>(
     drive: &Drive,
     x: &State,
 ) -> Snapshot {
-    let loads = tyre.loads(p, &contact(x, drive.load), regime);
+    let loads = tyre.loads(p, &contact(x, drive.load, drive.ground_drift), regime);
     let swivel_moment = loads.swivel_moment(p.e);
     let gear = [x[PSI], x[PSI_DOT], x[Y1]];
     let (rates, damping_moment) =
@@ -504,7 +519,7 @@ pub fn loads_at(
     drive: &Drive,
     x: &State,
 ) -> (TyreLoads, f64, f64) {
-    let loads = tyre.loads(p, &contact(x, drive.load), regime);
+    let loads = tyre.loads(p, &contact(x, drive.load, drive.ground_drift), regime);
     let wheel_yaw_rate = match drive.coupled {
         true => x[PSI_DOT] + drive.motion.yaw_rate,
         false => x[PSI_DOT],
@@ -535,7 +550,7 @@ pub fn regime_at(
     t: f64,
     x: &State,
 ) -> Regime {
-    tyre.regime_of(p, &contact(x, inputs.load_at(t)))
+    tyre.regime_of(p, &contact(x, inputs.load_at(t), 0.0))
 }
 
 /// Value of the tyre's switching function `index` at a state.
@@ -547,10 +562,11 @@ pub fn switching_at(
     x: &State,
     index: usize,
 ) -> f64 {
-    tyre.switching(p, &contact(x, inputs.load_at(t)), index)
+    tyre.switching(p, &contact(x, inputs.load_at(t), 0.0), index)
 }
 
-/// The tyre's contact state at (t, x): used to reset its memory.
-pub fn contact_at(inputs: &Inputs, t: f64, x: &State) -> ContactState {
-    contact(x, inputs.load_at(t))
+/// The tyre's contact state at (t, x) with the ground drifted by `ground_drift` under
+/// the front contact ([`ContactState::ground_drift`]): used to reset its memory.
+pub fn contact_at(inputs: &Inputs, t: f64, x: &State, ground_drift: f64) -> ContactState {
+    contact(x, inputs.load_at(t), ground_drift)
 }

@@ -10,7 +10,9 @@
 //!   with the branch of the law held fixed during the step, so the order is kept.
 
 use crate::codec::{DecodeError, Reader, Writer};
-use crate::integrator::{self, dense_bounds, DenseOutput, Method, State, StepResult, N};
+use crate::integrator::{
+    self, dense_bounds, DenseCoefficients, DenseOutput, Method, State, StepResult, DENSE_TERMS, N,
+};
 /// Runs `$body` with `$f` the simulation's right-hand side, monomorphised for the
 /// coupled or the uncoupled equations: the choice is made once per call, not per
 /// evaluation.
@@ -27,7 +29,7 @@ macro_rules! with_rhs {
 }
 
 use crate::model::{
-    self, Coupling, Inputs, Ramp, Snapshot, COUPLING_NAMES, DISTANCE, PSI, PSI_DOT, Y1,
+    self, plus, Coupling, Inputs, Ramp, Snapshot, COUPLING_NAMES, DISTANCE, PSI, PSI_DOT, Y1,
 };
 use crate::params::{Parameters, TyreKind, PARAMETERS};
 use crate::tyre::{new_tyre, Regime, TyreModel};
@@ -59,6 +61,22 @@ fn couples(inputs: &Inputs) -> bool {
         .ramps()
         .iter()
         .any(|r| r.value != 0.0 || r.rate != 0.0)
+}
+
+/// The ground's drift under the front contact at `t`
+/// ([`crate::tyre::ContactState::ground_drift`]) from its value `at_ref` at the inputs'
+/// reference time: constant while the airframe is still.
+#[inline(always)]
+fn ground_drift(p: &Parameters, inputs: &Inputs, coupled: bool, at_ref: f64, t: f64) -> f64 {
+    if coupled {
+        let lever = p.e - p.a;
+        plus(
+            at_ref,
+            inputs.coupling.ground_drift_after(lever, t - inputs.t_ref),
+        )
+    } else {
+        at_ref
+    }
 }
 
 /// Counters for benchmarks and diagnostics.
@@ -209,6 +227,10 @@ pub struct Simulation {
     /// Whether `inputs` couple the gear to a moving airframe ([`couples`]), kept with
     /// them: every step asks.
     coupled: bool,
+    /// The ground's drift under the front contact at `inputs.t_ref`
+    /// ([`crate::tyre::ContactState::ground_drift`]): the inputs' integral, kept here
+    /// because no importer sets it.
+    ground_drift_ref: f64,
     h_next: f64,
     /// f(t, x) when still valid (first-same-as-last reuse).
     k1: Option<State>,
@@ -245,6 +267,7 @@ impl Simulation {
             regime: 0,
             inputs: inputs.rebased(t0),
             coupled: couples(&inputs),
+            ground_drift_ref: 0.0,
             h_next: INITIAL_STEP,
             k1: None,
             stats: Stats::default(),
@@ -256,10 +279,30 @@ impl Simulation {
     }
 
     fn restart_memory(&mut self) {
-        let c = model::contact_at(&self.inputs, self.t, &self.x);
+        let c = model::contact_at(&self.inputs, self.t, &self.x, self.ground_drift_at(self.t));
         self.tyre.reset(&self.params, &c);
         self.regime = self.regime_here();
         self.k1 = None;
+    }
+
+    /// The ground's drift under the front contact at time `t` (in the inputs' span).
+    #[inline]
+    fn ground_drift_at(&self, t: f64) -> f64 {
+        ground_drift(
+            &self.params,
+            &self.inputs,
+            self.coupled,
+            self.ground_drift_ref,
+            t,
+        )
+    }
+
+    /// The inputs' factors of the equations at `t`, the ground's drift included.
+    #[inline]
+    fn drive_at(&self, t: f64) -> model::Drive {
+        let mut drive = model::Drive::of(&self.params, &self.inputs, t, self.coupled);
+        drive.ground_drift = self.ground_drift_at(t);
+        drive
     }
 
     /// The load-law branch the current state lies on.
@@ -321,6 +364,12 @@ impl Simulation {
             }
         }
         if params != self.params {
+            // The drift so far was made with the old caster: carry it to now, and go on
+            // from here with the new one.
+            if self.coupled && params.e != self.params.e {
+                self.ground_drift_ref = self.ground_drift_at(self.t);
+                self.inputs = self.inputs.rebased(self.t);
+            }
             self.params = params;
             self.tyre.configure(&self.params);
             self.k1 = None;
@@ -386,18 +435,18 @@ impl Simulation {
                 self.x[PSI_DOT] += jump;
             }
         }
+        self.ground_drift_ref = self.ground_drift_at(self.t);
         self.coupled = couples(&new);
         self.inputs = new;
     }
 
     /// Everything at the current instant.
     pub fn snapshot(&self) -> Snapshot {
-        model::evaluate(
+        model::evaluate_driven(
             &self.params,
             self.tyre.as_ref(),
             self.regime,
-            &self.inputs,
-            self.t,
+            &self.drive_at(self.t),
             &self.x,
         )
     }
@@ -408,7 +457,7 @@ impl Simulation {
 
     fn outputs_at(&self, t: f64, x: &State) -> Outputs {
         let p = &self.params;
-        let drive = model::Drive::of(p, &self.inputs, t, self.coupled);
+        let drive = self.drive_at(t);
         let (loads, swivel_moment, damping_moment) =
             model::loads_at(p, self.tyre.as_ref(), self.regime, &drive, x);
         // libm's, not the platform's: the same bits on Linux and Windows.
@@ -488,7 +537,12 @@ impl Simulation {
         let inputs = &self.inputs;
         let stats = &mut self.stats;
         let locate_kinks = self.options.locate_kinks;
-        let drive_at = move |t: f64| model::Drive::of(p, inputs, t, COUPLED);
+        let drift_ref = self.ground_drift_ref;
+        let drive_at = move |t: f64| {
+            let mut drive = model::Drive::of(p, inputs, t, COUPLED);
+            drive.ground_drift = ground_drift(p, inputs, COUPLED, drift_ref, t);
+            drive
+        };
         // Held inputs (no ramp) give the same drive at every stage: work it out once.
         let held =
             (inputs.speed_rate == 0.0 && inputs.load_rate == 0.0 && inputs.coupling.is_held())
@@ -498,6 +552,13 @@ impl Simulation {
             stats.rhs_evaluations = stats.rhs_evaluations.wrapping_add(1);
             let ramped;
             let drive = match &held {
+                // Held inputs on a moving airframe still move the ground under the gear.
+                Some(drive) if COUPLED => {
+                    let mut drifted = *drive;
+                    drifted.ground_drift = ground_drift(p, inputs, true, drift_ref, t);
+                    ramped = drifted;
+                    &ramped
+                }
                 Some(drive) => drive,
                 None => {
                     ramped = drive_at(t);
@@ -882,6 +943,27 @@ impl Simulation {
         KinkLanding::Handled
     }
 
+    /// The ground's drift over the step [t0, t0 + h] in the dense-output form
+    /// p(θ) = r₀ + θ(r₁ + (1−θ) r₂): exact, as the drift is quadratic in time. None when
+    /// it is 0 throughout (the gear on fixed ground).
+    fn ground_drift_over(&self, t0: f64, h: f64) -> Option<DenseCoefficients> {
+        let start = self.ground_drift_at(t0);
+        if !self.coupled && start == 0.0 {
+            return None;
+        }
+        let end = self.ground_drift_at(t0 + h);
+        let c = &self.inputs.coupling;
+        let lever = self.params.e - self.params.a;
+        let acceleration = if self.coupled {
+            c.lateral_velocity.rate - lever * c.yaw_rate.rate
+        } else {
+            0.0
+        };
+        let mut r = [0.0; DENSE_TERMS];
+        (r[0], r[1], r[2]) = (start, end - start, -0.5 * acceleration * h * h);
+        Some(r)
+    }
+
     /// Takes an accurate step: the state, the memory, the branch change at its end, and
     /// the next step's length.
     #[inline]
@@ -903,7 +985,8 @@ impl Simulation {
         };
         self.x = result.x_new;
         if let Some(d) = dense {
-            self.tyre.accept_step(&self.params, d);
+            let drift = self.ground_drift_over(d.t0, d.h);
+            self.tyre.accept_step(&self.params, d, drift.as_ref());
         }
         self.k1 = Some(result.k_new);
         if let Some(index) = flip {
@@ -936,6 +1019,7 @@ impl Simulation {
         for ramp in i.coupling.ramps() {
             w.f64s(&[ramp.value, ramp.rate]);
         }
+        w.f64(self.ground_drift_ref);
         w.f64(self.h_next);
         // k1 is a cache of f(t, x). After a failed step it can hold NaN/inf, which
         // read_state (rightly) refuses: write it only when finite, so that every state
@@ -1001,6 +1085,7 @@ impl Simulation {
             load_rate,
             coupling,
         };
+        let ground_drift_ref = r.f64("ground drift")?;
         let h_next = r.f64("step size")?;
         let has_k1 = r.bool("derivative flag")?;
         let k1: State = r.f64s("derivative")?;
@@ -1033,6 +1118,7 @@ impl Simulation {
             && [t_ref, speed, speed_rate, load, load_rate]
                 .iter()
                 .all(|v| v.is_finite())
+            && ground_drift_ref.is_finite()
             && h_next.is_finite()
             && h_next > 0.0
             && k1.iter().all(|v| v.is_finite());
@@ -1050,6 +1136,7 @@ impl Simulation {
             x,
             regime,
             coupled: couples(&inputs),
+            ground_drift_ref,
             inputs,
             h_next,
             k1: has_k1.then_some(k1),
@@ -1101,7 +1188,12 @@ mod tests {
         fn records_steps(&self) -> bool {
             true
         }
-        fn accept_step(&mut self, _p: &Parameters, step: &DenseOutput) {
+        fn accept_step(
+            &mut self,
+            _p: &Parameters,
+            step: &DenseOutput,
+            _drift: Option<&DenseCoefficients>,
+        ) {
             if let Some(end) = self.recorded_until {
                 if (step.t0 - end).abs() > 1e-15 * end.abs().max(1.0) {
                     self.gaps.fetch_add(1, Ordering::Relaxed);

@@ -6,11 +6,14 @@
 //! ẏ₁ = V ψ − v_P + (e − a)(ψ̇ + r) − (V/σ) y₁
 //! ```
 //!
-//! For the memoryless tyres (Somieski, Magic Formula); von Schlippe's trace on a moving
-//! airframe is not part of these equations.
+//! and, for von Schlippe's stretched string, its trace kept on the ground while the gear
+//! frame moves over it: the rear point meets, 2a of travel after the front point laid
+//! it, the trace shifted across the frame by the ground's drift under the front contact,
+//! D = ∫ (v_P − (e − a) r) dt (docs/model.md, "von Schlippe on a moving airframe").
 
+use shimmy_core::codec::{Reader, Writer};
 use shimmy_core::model::{Coupling, Inputs, Ramp, PSI, PSI_DOT, Y1};
-use shimmy_core::params::{Parameters, TyreKind};
+use shimmy_core::params::{Kinematics, Parameters, TyreKind};
 use shimmy_core::simulation::Simulation;
 
 const V: f64 = 30.0;
@@ -326,5 +329,203 @@ fn a_held_yaw_rate_converges_to_the_exact_one_at_first_order() {
     for pair in errors.windows(2) {
         let ratio = pair[0] / pair[1];
         assert!((1.6..2.6).contains(&ratio), "{errors:?}");
+    }
+}
+
+/// von Schlippe's load gains, F_y = g_f (y₁ + y₂) and M_z = g_m (y₁ − y₂), from the
+/// string's parameters (docs/model.md).
+fn string_gains(p: &Parameters) -> (f64, f64) {
+    (
+        p.cvs * (p.a + p.sigma),
+        p.cvs * (p.a * p.a / 3.0 + p.sigma * (p.a + p.sigma)),
+    )
+}
+
+fn von_schlippe(kinematics: Kinematics, base: Parameters) -> Parameters {
+    Parameters {
+        tyre: TyreKind::VON_SCHLIPPE,
+        kinematics,
+        ..base
+    }
+}
+
+/// Side-slip at v_P with the gear held at ψ = 0: the front deflection settles at
+/// y₁ = −σβ (β = v_P/V), and the trace it lays drifts across the frame by 2aβ before the
+/// rear point meets it, so y₂ = −(σ + 2a)β whatever the sign convention (at ψ = 0 the
+/// conventions agree). With the consistent signs that is a wheel yawed by −β on fixed
+/// ground (y₂ = y₁ + 2aψ); the published signs' yawed wheel has y₂ = y₁ − 2aψ =
+/// −(σ − 2a)β instead, so with them a side-slipping gear is not a yawed one.
+#[test]
+fn von_schlippe_side_slip_drifts_the_trace_by_two_a_beta() {
+    let side_slip = 0.3;
+    let beta = side_slip / V;
+    for kinematics in [Kinematics::AsPublished, Kinematics::Consistent] {
+        let p = von_schlippe(kinematics, held(TyreKind::VON_SCHLIPPE, 0.0));
+        let (gain_f, gain_m) = string_gains(&p);
+        let (y1, y2) = (-p.sigma * beta, -(p.sigma + 2.0 * p.a) * beta);
+        let slipping = Coupling {
+            lateral_velocity: Ramp::held(side_slip),
+            ..Coupling::default()
+        };
+        let mut a = coupled(p.clone(), FZ, slipping);
+        // σ/V = 10 ms: settled to e⁻²⁰ after 0.2 s.
+        a.advance_to(0.2).unwrap();
+        let o = a.outputs();
+        // The structure's twist (M_s/k ≈ 10⁻⁹ rad) moves y₂ by 2a·10⁻⁹ at most.
+        let tol = 1e-6;
+        let (fy, mz) = (gain_f * (y1 + y2), gain_m * (y1 - y2));
+        assert!(
+            (o.fy - fy).abs() <= tol * fy.abs(),
+            "{kinematics:?}: Fy {} against {fy}",
+            o.fy
+        );
+        assert!(
+            (o.mz - mz).abs() <= tol * mz.abs(),
+            "{kinematics:?}: Mz {} against {mz}",
+            o.mz
+        );
+
+        let yawed = -beta;
+        let steered = Coupling {
+            steering_angle: Ramp::held(yawed),
+            ..Coupling::default()
+        };
+        let mut b = coupled(
+            von_schlippe(kinematics, held(TyreKind::VON_SCHLIPPE, yawed)),
+            FZ,
+            steered,
+        );
+        b.advance_to(0.2).unwrap();
+        let sign = match kinematics {
+            Kinematics::Consistent => 1.0,
+            Kinematics::AsPublished => -1.0,
+        };
+        let y2_yawed = y1 + sign * 2.0 * p.a * yawed;
+        let fy_yawed = gain_f * (y1 + y2_yawed);
+        assert!(
+            (b.outputs().fy - fy_yawed).abs() <= tol * fy_yawed.abs(),
+            "{kinematics:?}: yawed wheel Fy {} against {fy_yawed}",
+            b.outputs().fy
+        );
+        if kinematics == Kinematics::Consistent {
+            assert!((o.fy - b.outputs().fy).abs() <= tol * fy.abs());
+            assert!((o.mz - b.outputs().mz).abs() <= tol * mz.abs());
+        }
+    }
+}
+
+/// A wheel rolling without slip on a steady turn: the airframe yaws at r, the swivel
+/// side-slips at v_P, and the gear is held at the kinematic-turn yaw
+/// ψ = (v_P − (e − a) r)/V, where the front contact moves along the wheel's heading
+/// (y₁ = 0). The ground under it drifts across the frame at v_P − (e − a) r = Vψ, so over
+/// the 2a of travel to the rear point the trace moves by 2aψ: exactly what the wheel line
+/// turns the rear point by with the consistent signs (y₂ = Y₂ + ψ(e + a)), which leaves
+/// y₂ = 0 and the tyre unloaded. With the published signs the wheel line moves the other
+/// way and y₂ = −4aψ. The caster is 0.3 m here so that the yaw rate's lever e − a is not 0.
+#[test]
+fn von_schlippe_rolls_a_steady_turn_undeflected_with_the_consistent_signs() {
+    let (side_slip, yaw_rate) = (0.4, 0.2);
+    for kinematics in [Kinematics::Consistent, Kinematics::AsPublished] {
+        let base = Parameters {
+            e: 0.3,
+            ..held(TyreKind::VON_SCHLIPPE, 0.0)
+        };
+        let lever = base.e - base.a;
+        let psi = (side_slip - lever * yaw_rate) / V;
+        assert!((psi - 0.012).abs() < 1e-15);
+        let p = von_schlippe(kinematics, Parameters { psi0: psi, ..base });
+        let torque = p.kappa / V * p.a * p.a * p.c_f_alpha * FZ * yaw_rate;
+        let turn = Coupling {
+            lateral_velocity: Ramp::held(side_slip),
+            yaw_rate: Ramp::held(yaw_rate),
+            steering_angle: Ramp::held(psi),
+            steering_torque: Ramp::held(torque),
+        };
+        let mut sim = coupled(p.clone(), FZ, turn);
+        let (gain_f, gain_m) = string_gains(&p);
+        // What the published signs leave at the rear, and the scale of the loads.
+        let y2_published = -4.0 * p.a * psi;
+        let scale = gain_f * y2_published.abs();
+        // After the first 2a of travel (6.7 ms) the rear point reads the trace laid
+        // in the turn.
+        for k in 1..=10 {
+            sim.advance_to(k as f64 * 0.01).unwrap();
+            let o = sim.outputs();
+            assert!(o.y.abs() < 1e-9, "{kinematics:?}: y1 = {:e}", o.y);
+            let (fy, mz) = match kinematics {
+                Kinematics::Consistent => (0.0, 0.0),
+                Kinematics::AsPublished => (gain_f * y2_published, -gain_m * y2_published),
+            };
+            assert!(
+                (o.fy - fy).abs() < 1e-6 * scale,
+                "{kinematics:?}: Fy {} against {fy}",
+                o.fy
+            );
+            assert!(
+                (o.mz - mz).abs() < 1e-6 * scale,
+                "{kinematics:?}: Mz {} against {mz}",
+                o.mz
+            );
+        }
+    }
+}
+
+/// The ground's drift is the inputs' integral, carried by the simulation: the same
+/// coupling ramps given once, or given again at every millisecond from where they have
+/// got to (as an importer that evaluates them itself), drive the same von Schlippe run
+/// to rounding, and a state saved and read back mid-run continues it to the bit.
+#[test]
+fn von_schlippe_keeps_the_drift_across_input_changes_and_saved_states() {
+    let p = Parameters {
+        tyre: TyreKind::VON_SCHLIPPE,
+        kinematics: Kinematics::Consistent,
+        e: 0.3,
+        psi0: 0.01,
+        ..Parameters::default()
+    };
+    let ramps = Coupling {
+        lateral_velocity: Ramp {
+            value: 0.2,
+            rate: 0.5,
+        },
+        yaw_rate: Ramp {
+            value: -0.1,
+            rate: 0.4,
+        },
+        ..Coupling::default()
+    };
+    let mut once = coupled(p.clone(), FZ, ramps);
+    let mut again = coupled(p, FZ, ramps);
+    let mut saved = None;
+    for k in 1..=600 {
+        let t = k as f64 * 1e-3;
+        once.advance_to(t).unwrap();
+        again.advance_to(t).unwrap();
+        again.set_coupling(ramps.rebased(t));
+        if k == 300 {
+            let mut w = Writer::new();
+            once.write_state(&mut w);
+            saved = Some(Simulation::read_state(&mut Reader::new(&w.bytes)).unwrap());
+        }
+        if let Some(restored) = saved.as_mut().filter(|_| k > 300) {
+            restored.advance_to(t).unwrap();
+            assert_eq!(
+                restored.outputs().in_order().map(f64::to_bits),
+                once.outputs().in_order().map(f64::to_bits),
+                "at {t}"
+            );
+        }
+    }
+    let (a, b) = (once.outputs(), again.outputs());
+    // A drift of 0.3 m by now: losing it would move y₂ by metres.
+    for (what, x, y) in [
+        ("psi", a.psi, b.psi),
+        ("Fy", a.fy, b.fy),
+        ("Mz", a.mz, b.mz),
+    ] {
+        assert!(
+            (x - y).abs() <= 1e-9 * x.abs().max(1e-3),
+            "{what}: {x} against {y}"
+        );
     }
 }

@@ -33,12 +33,13 @@ use shimmy_core::simulation::{Simulation, StepFailure};
 /// `modelIdentifier` and `modelName`.
 pub const MODEL_IDENTIFIER: &str = "NoseGearShimmy";
 
-/// The version of the gear's FMU state ([`ModelInfo::state_version`]). 5: the FMI layer's
+/// The version of the gear's FMU state ([`ModelInfo::state_version`]). 6: the FMI layer's
 /// envelope (state-machine state, start and stop time, communication point) and then
-/// the gear's part described at [`Gear::encode`]. Earlier: 4 had no coupling inputs; 3 stored the parameters
-/// twice, before the FMI layer was generic over the model; 2 had no tolerance flag; 1
-/// held 5-coefficient delay segments and no integration method.
-pub const STATE_VERSION: u32 = 5;
+/// the gear's part described at [`Gear::encode`]. Earlier: 5 had no ground drift (von
+/// Schlippe's trace was kept in the gear frame); 4 had no coupling inputs; 3 stored the
+/// parameters twice, before the FMI layer was generic over the model; 2 had no tolerance
+/// flag; 1 held 5-coefficient delay segments and no integration method.
+pub const STATE_VERSION: u32 = 6;
 
 /// The units the variable table uses, with their SI base-unit exponents (kg, m, s, A, K,
 /// mol, cd, rad).

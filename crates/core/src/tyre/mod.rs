@@ -17,7 +17,7 @@ pub use somieski::Somieski;
 pub use von_schlippe::{DelayHistory, VonSchlippe};
 
 use crate::codec::{DecodeError, Reader, Writer};
-use crate::integrator::DenseOutput;
+use crate::integrator::{DenseCoefficients, DenseOutput};
 use crate::params::Parameters;
 use crate::scalar::{Dual64, HyperHyperDual64, Scalar};
 use std::fmt;
@@ -37,6 +37,12 @@ pub struct ContactState {
     /// Travelled distance s = ∫V dt.
     pub s: f64,
     pub fz: f64,
+    /// How far the ground under the front contact point has moved across the airframe
+    /// since the start, ∫ (v_P − (e − a) r) dt (0 on fixed ground): a tyre with a memory
+    /// of its trace keeps the trace on the ground, so what it laid drifts by this much
+    /// in the gear frame. Read by a memory's loads and records only (the switching
+    /// functions see 0).
+    pub ground_drift: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -201,6 +207,7 @@ pub fn loads_over<S: LawScalar>(
         y1: y1.re(),
         s: 0.0,
         fz,
+        ground_drift: 0.0,
     };
     let inputs = LawInputs {
         psi,
@@ -259,8 +266,16 @@ pub trait TyreModel: Send + Sync + fmt::Debug {
         false
     }
 
-    /// Records an accepted step (its dense output) in the model's memory.
-    fn accept_step(&mut self, _p: &Parameters, _step: &DenseOutput) {}
+    /// Records an accepted step (its dense output) in the model's memory, with the
+    /// ground drift ([`ContactState::ground_drift`]) over the step in the same dense
+    /// form, `None` when it is 0 throughout.
+    fn accept_step(
+        &mut self,
+        _p: &Parameters,
+        _step: &DenseOutput,
+        _ground_drift: Option<&DenseCoefficients>,
+    ) {
+    }
 
     /// Longest step the model's memory can serve when the speed stays below `v_max`.
     fn max_step(&self, _p: &Parameters, _v_max: f64) -> f64 {
@@ -355,7 +370,8 @@ pub static TYRE_MODELS: [TyreEntry; 3] = [
                     where the rear contact point follows the front one with a delay of 2a of rolled distance \
                     (not time), so the model stays defined when V varies or reaches 0. vonSchlippeKinematics = 1 \
                     uses the contact-point signs as published, 2 the kinematically consistent ones (points behind \
-                    the swivel move as −dψ).",
+                    the swivel move as −dψ). On a moving airframe the trace stays on the ground: it drifts \
+                    across the gear frame by the integral of vLat − (e − a) yawRate.",
         capabilities: Capabilities {
             memory: Memory::TransportDelay,
             loads_depend_on: LoadDependence::General,

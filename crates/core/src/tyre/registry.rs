@@ -270,6 +270,7 @@ mod tests {
                         y1,
                         s,
                         fz: 9000.0,
+                        ground_drift: 0.0,
                     };
                     tyre.loads(&p, &x, tyre.regime_of(&p, &x))
                 };

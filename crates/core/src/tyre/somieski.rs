@@ -224,6 +224,7 @@ mod tests {
             y1,
             s: 0.0,
             fz: 9000.0,
+            ground_drift: 0.0,
         }
     }
 

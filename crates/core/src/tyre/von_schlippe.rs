@@ -5,6 +5,14 @@
 //! may reach zero. The front point's lateral position Y₁ is kept against travelled
 //! distance s as the integrator's own dense output, step by step, so reading Y₁(s − 2a)
 //! is as accurate as the integration itself.
+//!
+//! On a moving airframe the trace stays on the ground while the gear frame moves over
+//! it: what is kept is the trace's position on the ground, G = Y₁ + D, with D the
+//! ground's drift across the airframe under the front contact
+//! ([`ContactState::ground_drift`]), and the rear point meets it at G(s − 2a) − D.
+//! Taking the drift at the front contact for the whole contact line neglects the
+//! frame's turn over the contact length (docs/model.md, "von Schlippe on a moving
+//! airframe").
 
 use super::{ContactState, LawInputs, Regime, TyreLoads, TyreModel};
 use crate::codec::{DecodeError, Reader, Writer};
@@ -12,6 +20,7 @@ use crate::integrator::{
     eval_dense, eval_dense_short_chain, eval_dense_slope, DenseCoefficients, DenseOutput,
     DENSE_TERMS,
 };
+use crate::model::plus;
 use crate::params::{Parameters, TyreKind};
 use crate::scalar::Scalar;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -167,7 +176,8 @@ impl PartialEq for Cursor {
     }
 }
 
-/// Front contact point position Y₁ against travelled distance, over the last 2a.
+/// Where the front contact point laid the trace on the ground, G = Y₁ + D, against
+/// travelled distance, over the last 2a.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DelayHistory {
     /// Y₁ on the straight trace laid before the start (s ≤ start).
@@ -402,10 +412,16 @@ impl VonSchlippe {
         }
     }
 
+    /// Where the trace laid 2a of travel ago lies in the gear frame now: its ground
+    /// position less the drift since ([`ContactState::ground_drift`]).
+    #[inline]
+    fn delayed_front(&self, x: &ContactState) -> f64 {
+        plus(self.history.value_at(x.s - self.delay), -x.ground_drift)
+    }
+
     /// The rear contact deflection y₂ at the given state.
-    pub fn rear_at(&self, p: &Parameters, x: &ContactState) -> f64 {
-        let delayed = self.history.value_at(x.s - 2.0 * p.a);
-        delayed - x.psi * self.rear_psi_weight
+    pub fn rear_at(&self, _p: &Parameters, x: &ContactState) -> f64 {
+        self.delayed_front(x) - x.psi * self.rear_psi_weight
     }
 
     pub fn history(&self) -> &DelayHistory {
@@ -426,8 +442,7 @@ impl TyreModel for VonSchlippe {
     }
 
     fn loads(&self, p: &Parameters, x: &ContactState, regime: Regime) -> TyreLoads {
-        let delayed = self.history.value_at(x.s - self.delay);
-        self.law(p, &LawInputs::of(x, delayed), regime)
+        self.law(p, &LawInputs::of(x, self.delayed_front(x)), regime)
     }
 
     crate::tyre_law_entries!(with memory);
@@ -437,7 +452,7 @@ impl TyreModel for VonSchlippe {
     }
 
     fn reset(&mut self, p: &Parameters, x: &ContactState) {
-        let front = self.front(p, x.psi, x.y1);
+        let front = plus(self.front(p, x.psi, x.y1), x.ground_drift);
         self.history.reset(x.s, front, 2.0 * p.a);
     }
 
@@ -445,11 +460,21 @@ impl TyreModel for VonSchlippe {
         true
     }
 
-    fn accept_step(&mut self, _p: &Parameters, step: &DenseOutput) {
+    fn accept_step(
+        &mut self,
+        _p: &Parameters,
+        step: &DenseOutput,
+        ground_drift: Option<&DenseCoefficients>,
+    ) {
         let w = self.front_psi_weight;
         let mut front = [0.0; DENSE_TERMS];
         for (k, f) in front.iter_mut().enumerate() {
             *f = step.coeff[Y1][k] + w * step.coeff[PSI][k];
+        }
+        if let Some(drift) = ground_drift {
+            for (f, d) in front.iter_mut().zip(drift) {
+                *f += d;
+            }
         }
         self.history.push_step(step.coeff[S], front);
     }
