@@ -6,8 +6,8 @@
 //! few runs, 1- and 2-thread runs alternating (no criterion statistics: one run is
 //! already 10³–10⁴ independent computations; the best run is the one least disturbed
 //! by other work on the machine).
-//! Targets on the 2-core machine: 10⁴ Somieski onsets in under 1 s; von Schlippe at
-//! most 10 ms per case per core.
+//! Targets on the 2-core machine: 10⁴ Somieski onsets in under 1 s; 10⁵ von Schlippe
+//! cases in under 10 s on two threads (0.1 ms per case per core).
 
 use nose_gear_shimmy::analysis::branch::Options;
 use nose_gear_shimmy::analysis::study::{

@@ -20,6 +20,7 @@
 
 use crate::params::ParamError;
 use crate::scalar::{seeded, Dual64, HyperHyperDual64, Scalar};
+use crate::switches;
 use crate::tyre::LawScalar;
 use nalgebra::{Complex, DMatrix, DVector};
 use std::fmt;
@@ -85,6 +86,17 @@ pub trait System {
         Self: Sized,
     {
         Ok(unstable_count(&linearise(self, speed)?))
+    }
+
+    /// The count with the frequency near which the critical root lies, as at the ends
+    /// of a bracketed crossing ([`count_by_switches`], else [`count_unstable`]); a system
+    /// may decide it faster, but must give the same count.
+    fn stability_at(&self, speed: f64) -> Result<StabilityCount, OnsetError>
+    where
+        Self: Sized,
+    {
+        let lin = linearise(self, speed)?;
+        Ok(count_by_switches(&lin).unwrap_or_else(|| count_unstable(&lin)))
     }
 }
 
@@ -419,7 +431,9 @@ pub fn routh_hurwitz_unstable(a: &[[f64; 3]; 3]) -> Option<usize> {
 }
 
 /// How many roots of det Δ lie in the right half-plane: [`count_unstable`]'s count, from
-/// the Routh–Hurwitz criterion where it decides (three states, no delay).
+/// the Routh–Hurwitz criterion where it decides (three states, no delay), and from the
+/// crossing frequencies where the delay enters through one channel
+/// ([`count_by_switches`]).
 pub fn unstable_count(lin: &Linear) -> usize {
     if !lin.has_delay() && lin.dimension() == 3 {
         let a = std::array::from_fn(|i| std::array::from_fn(|j| lin.a0[(i, j)]));
@@ -427,7 +441,49 @@ pub fn unstable_count(lin: &Linear) -> usize {
             return n;
         }
     }
+    if let Some(count) = count_by_switches(lin) {
+        return count.unstable;
+    }
     count_unstable(lin).unstable
+}
+
+/// Right-half-plane roots of `m` (its eigenvalues; Routh–Hurwitz first for three states).
+fn unstable_eigenvalues(m: &DMatrix<f64>) -> usize {
+    if m.nrows() == 3 {
+        let a = std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
+        if let Some(n) = routh_hurwitz_unstable(&a) {
+            return n;
+        }
+    }
+    m.complex_eigenvalues()
+        .iter()
+        .filter(|l| l.re > 0.0)
+        .count()
+}
+
+/// [`count_unstable`]'s count for a delay that enters through one channel (A₁ of rank
+/// one), from the frequencies where roots cross the imaginary axis as the delay grows
+/// ([`crate::switches`]): a polynomial's roots instead of the argument principle's
+/// thousands of evaluations of det Δ. The critical frequency is the one whose crossing
+/// lies nearest the system's delay. None where that method does not decide.
+pub fn count_by_switches(lin: &Linear) -> Option<StabilityCount> {
+    if !lin.has_delay() || !switches::has_rank_at_most_one(&lin.a1) {
+        return None;
+    }
+    let p = switches::characteristic_polynomial(&lin.a0);
+    let sum = &lin.a0 + &lin.a1;
+    let mut q = switches::characteristic_polynomial(&sum);
+    for (qk, pk) in q.iter_mut().zip(&p) {
+        *qk -= pk;
+    }
+    let (p, q) = (switches::Poly::new(&p)?, switches::Poly::new(&q)?);
+    let (unstable, critical_omega) =
+        switches::count(&p, &q, unstable_eigenvalues(&sum), lin.delay)?;
+    Some(StabilityCount {
+        unstable,
+        critical_omega,
+        max_real: f64::NAN,
+    })
 }
 
 fn wrap(angle: f64) -> f64 {
@@ -831,8 +887,8 @@ pub fn hopf_points<Y: System>(sys: &Y, range: (f64, f64)) -> Result<Vec<Crossing
                 }
             }
             // The roots themselves, for Newton's first frequency, only at the bracket.
-            let ca = count_unstable(&linearise(sys, a)?);
-            let cb = count_unstable(&linearise(sys, b)?);
+            let ca = sys.stability_at(a)?;
+            let cb = sys.stability_at(b)?;
             if ca.unstable.abs_diff(cb.unstable) % 2 == 1 {
                 // A real root through λ = 0 (a divergence), not a pair through ±iω: no
                 // Hopf point, and Newton on Δ(iω) would find another crossing's.

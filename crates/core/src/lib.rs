@@ -5,6 +5,7 @@
 //! - [`integrator`], [`simulation`]: adaptive time integration with the tyre memory.
 //! - [`outputs`]: what the gear reports, declared once (names, units, value references).
 //! - [`hopf`]: Hopf points of any system written over the scalars, any number of states.
+//! - [`switches`]: exact root counts of a delay equation with one delayed channel.
 //! - [`periodic`]: periodic orbits of any system without delay: shooting, Floquet multipliers.
 //! - [`onset`]: the exact shimmy-onset (Hopf) speed from the linearised equations.
 //! - [`time_history`]: sampled runs, as `shimmy simulate` writes them.
@@ -25,6 +26,7 @@ pub mod params;
 pub mod periodic;
 pub mod scalar;
 pub mod simulation;
+pub mod switches;
 pub mod time_history;
 pub mod tyre;
 

@@ -16,6 +16,7 @@ pub use crate::hopf::{
 use crate::model::{gear_rates, Drive, GEAR_STATES, PSI, PSI_DOT, Y1};
 use crate::params::Parameters;
 use crate::scalar::{seeded, Dual64, HyperHyperDual64, Scalar};
+use crate::switches;
 use crate::tyre::{new_tyre, LawScalar, TyreModel};
 use nalgebra::{DMatrix, Matrix3};
 
@@ -104,6 +105,14 @@ impl<'a> Gear<'a> {
         let delayed = self.delay(speed) > 0.0;
         let mut a0 = [[0.0; 3]; 3];
         let mut a1 = [[0.0; 3]; 3];
+        // The delayed states reach the rates only through M_s, linearly: A₁ is the rates'
+        // response to a unit moment times each delayed slope (the same products the
+        // dual numbers would form column by column).
+        let per_moment = if delayed {
+            column(0, 1.0, false)
+        } else {
+            [0.0; 3]
+        };
         for j in 0..GEAR_STATES {
             // Without delay the two arguments are one state (as in the generic path).
             let present = if delayed {
@@ -112,14 +121,11 @@ impl<'a> Gear<'a> {
                 self.moment.present[j] + self.moment.delayed[j]
             };
             let c0 = column(j, present, true);
-            let c1 = if delayed {
-                column(j, self.moment.delayed[j], false)
-            } else {
-                [0.0; 3]
-            };
             for i in 0..GEAR_STATES {
                 a0[i][j] = c0[i];
-                a1[i][j] = c1[i];
+                if delayed {
+                    a1[i][j] = per_moment[i] * self.moment.delayed[j];
+                }
             }
         }
         (a0, a1)
@@ -157,14 +163,51 @@ impl System for Gear<'_> {
 
     fn unstable_count_at(&self, speed: f64) -> Result<usize, OnsetError> {
         hopf::check_speed(speed)?;
-        // The fast path: no delay, three states, a decision of Routh–Hurwitz.
-        if self.delay_distance.is_none() {
-            if let Some(n) = routh_hurwitz_unstable(&self.jacobian_arrays(speed).0) {
-                return Ok(n);
+        // The fast paths, on the stack: without delay a decision of Routh–Hurwitz, with
+        // von Schlippe's one delayed channel the crossing frequencies.
+        let (a0, a1) = self.jacobian_arrays(speed);
+        let decided = match self.delay_distance {
+            None => routh_hurwitz_unstable(&a0),
+            Some(_) => switches_count(&a0, &a1, self.delay(speed)).map(|(n, _)| n),
+        };
+        match decided {
+            Some(n) => Ok(n),
+            None => Ok(hopf::unstable_count(&hopf::linearise(self, speed)?)),
+        }
+    }
+
+    fn stability_at(&self, speed: f64) -> Result<StabilityCount, OnsetError> {
+        hopf::check_speed(speed)?;
+        if self.delay_distance.is_some() {
+            let (a0, a1) = self.jacobian_arrays(speed);
+            if let Some((unstable, critical_omega)) = switches_count(&a0, &a1, self.delay(speed)) {
+                return Ok(StabilityCount {
+                    unstable,
+                    critical_omega,
+                    max_real: f64::NAN,
+                });
             }
         }
-        Ok(hopf::unstable_count(&hopf::linearise(self, speed)?))
+        let lin = hopf::linearise(self, speed)?;
+        Ok(hopf::count_by_switches(&lin).unwrap_or_else(|| hopf::count_unstable(&lin)))
     }
+}
+
+/// [`hopf::count_by_switches`]'s count for three states held in arrays (the gear's A₁ has
+/// rank one whatever the tyre: the delayed states reach only the yaw equation, through
+/// M_s), with the critical frequency: P from A₀,
+/// Q = det(λI − A₀ − A₁) − P, the count at zero delay by Routh–Hurwitz on A₀ + A₁.
+/// None where one of them does not decide (the caller counts another way).
+fn switches_count(a0: &[[f64; 3]; 3], a1: &[[f64; 3]; 3], delay: f64) -> Option<(usize, f64)> {
+    let sum: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| a0[i][j] + a1[i][j]));
+    let p = switches::characteristic_polynomial3(a0);
+    let mut q = switches::characteristic_polynomial3(&sum);
+    for (qk, pk) in q.iter_mut().zip(&p) {
+        *qk -= pk;
+    }
+    let at_zero_delay = routh_hurwitz_unstable(&sum)?;
+    let (p, q) = (switches::Poly::new(&p)?, switches::Poly::new(&q)?);
+    switches::count(&p, &q, at_zero_delay, delay)
 }
 
 /// Yaw angle of the straight-running equilibrium.
@@ -308,19 +351,26 @@ impl Linearisation {
 }
 
 /// How many roots of det Δ lie in the right half-plane: [`count_unstable`]'s count, from
-/// the Routh–Hurwitz criterion where it decides.
+/// the Routh–Hurwitz criterion where it decides, and for von Schlippe from the
+/// frequencies where roots cross the imaginary axis ([`count_by_switches`]).
 pub fn unstable_count(lin: &Linearisation) -> usize {
     if !lin.has_delay() {
         if let Some(n) = routh_hurwitz_unstable(&lin.a0) {
             return n;
         }
     }
-    count_unstable(lin).unstable
+    hopf::unstable_count(&lin.linear())
 }
 
-/// Counts the roots of det Δ in the right half-plane.
+/// Counts the roots of det Δ in the right half-plane by the argument principle.
 pub fn count_unstable(lin: &Linearisation) -> StabilityCount {
     hopf::count_unstable(&lin.linear())
+}
+
+/// The same count from the crossing frequencies of the delay's one channel
+/// ([`hopf::count_by_switches`]); None without a delay or where that does not decide.
+pub fn count_by_switches(lin: &Linearisation) -> Option<StabilityCount> {
+    hopf::count_by_switches(&lin.linear())
 }
 
 /// One crossing of the imaginary axis.
