@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="NoseGearShimmy" guid="{f6b4d7ec-ae0f-439a-a831-e2dd21974899}" description="Aircraft nose-landing-gear shimmy: torsional gear with Somieski, von Schlippe or Magic Formula tyre" version="0.1.0" generationTool="nose-gear-shimmy 0.1.0" generationDateAndTime="2026-01-01T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="NoseGearShimmy" guid="{80293cbe-cc3e-697e-f702-adc65a31777d}" description="Aircraft nose-landing-gear shimmy: torsional gear with Somieski, von Schlippe or Magic Formula tyre" version="0.1.0" generationTool="nose-gear-shimmy 0.1.0" generationDateAndTime="2026-01-01T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="NoseGearShimmy" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m/s">
@@ -188,6 +188,9 @@
     </ScalarVariable>
     <ScalarVariable name="mfEz" valueReference="125" description="Magic Formula aligning-moment curvature factor E_z" causality="parameter" variability="tunable" initial="exact">
       <Real min="-10" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="maxEvaluationsPerStep" valueReference="126" description="Most right-hand-side evaluations one DoStep may use, however long the step: the per-call work ceiling (the default is about 2 s of work on the reference machine); a step that needs more ends early (FMI 3.0 with earlyReturnAllowed) or is discarded" causality="parameter" variability="tunable" initial="exact">
+      <Real min="1000" max="1000000000000000" start="40000000"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -109,7 +109,10 @@ fn fmi3_outputs_equal_fmi2_outputs_to_the_bit_for_every_tyre_model_and_after_a_s
         let (s2, s3) = (u2.serialized(), u3.serialize());
         // Same envelope, same payload; only the version tag differs.
         assert_eq!(s2.len(), s3.len());
-        assert_eq!(&s3[4..8], &0x0300_0006u32.to_le_bytes());
+        assert_eq!(
+            &s3[4..8],
+            &(0x0300_0000 + nose_gear_shimmy::fmi::gear::STATE_VERSION).to_le_bytes()
+        );
         assert_eq!(&s2[8..], &s3[8..], "tyre {tyre}: payloads differ");
         let first = run_both(&u2, &u3, 600, 1500);
         // Back to step 600 (both), and the same steps again: the same bits.

@@ -244,7 +244,8 @@ fn entry_names_are_checked() {
 #[test]
 fn the_documentation_states_the_dostep_work_budget_the_fmu_applies() {
     use nose_gear_shimmy::fmi::gear::{
-        dostep_evaluation_budget, DOSTEP_EVALUATIONS_PER_SECOND, DOSTEP_MIN_EVALUATIONS,
+        dostep_evaluation_budget, DEFAULT_WORK_CEILING, DOSTEP_EVALUATIONS_PER_SECOND,
+        DOSTEP_MIN_EVALUATIONS, WORK_CEILING_NAME,
     };
     let html = nose_gear_shimmy::packaging::documentation_html(&[]);
     let formula =
@@ -254,9 +255,20 @@ fn the_documentation_states_the_dostep_work_budget_the_fmu_applies() {
         "no '{formula}' in the documentation"
     );
     assert!(html.contains("fmi2LastSuccessfulTime"));
-    // The formula the page states is the one DoStep uses.
-    for step in [1e-5, 1e-3, 0.02, 0.1, 1.0, 1000.0] {
-        let stated = (DOSTEP_EVALUATIONS_PER_SECOND * step).max(DOSTEP_MIN_EVALUATIONS as f64);
-        assert_eq!(dostep_evaluation_budget(step), stated as u64, "{step}");
+    let ceiling = format!("<code>{WORK_CEILING_NAME}</code> (default {DEFAULT_WORK_CEILING:e}");
+    assert!(
+        html.contains(&ceiling),
+        "no '{ceiling}' in the documentation"
+    );
+    // The formula the page states is the one DoStep uses, up to the ceiling.
+    for step in [1e-5, 1e-3, 0.02, 0.1, 1.0, 1000.0, 1e5, 1e300] {
+        let stated = (DOSTEP_EVALUATIONS_PER_SECOND * step)
+            .max(DOSTEP_MIN_EVALUATIONS as f64)
+            .min(DEFAULT_WORK_CEILING);
+        assert_eq!(
+            dostep_evaluation_budget(step, DEFAULT_WORK_CEILING),
+            stated as u64,
+            "{step}"
+        );
     }
 }

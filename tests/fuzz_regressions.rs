@@ -387,7 +387,8 @@ fn a_hopeless_dostep_ends_in_discard_at_its_work_budget() {
                 // It stopped because of the budget, not the attempt limit, and within
                 // one attempted step of it (16 evaluations: k1, 12 stages, 3 dense).
                 let used = evaluations(&u) - used_before;
-                let budget = dostep_evaluation_budget(h);
+                let budget =
+                    dostep_evaluation_budget(h, nose_gear_shimmy::fmi::gear::DEFAULT_WORK_CEILING);
                 assert_eq!(budget, 2_000_000);
                 assert!(
                     (budget..budget + 16).contains(&used),

@@ -479,14 +479,19 @@ of the Somieski load laws is hit exactly, so results do not depend on the commun
 through a speed ramp across onset, 1, 10 and 50 ms steps agree within 10<sup>&minus;6</sup> rad at the default
 tolerance.</p>
 <p><b>Work budget per step.</b> Each <code>fmi2DoStep</code> may use at most max({budget_min}, {budget_rate:e} &times;
-communicationStepSize/s) right-hand-side evaluations. The default model needs about 15&nbsp;500 per simulated
-second, so no sensible step comes near it (a 1000 s step uses 0.02&nbsp;%). With extreme parameters (for example
-<code>b2</code> = &minus;1e12, a finite-time blow-up) the adaptive step collapses; the step then ends in
-<code>fmi2Discard</code> when the budget runs out (within about 0.1 s of wall time for steps up to 20 ms, 2&ndash;3 s per
-simulated second for longer ones, on the reference machine) instead of blocking the importer, with a
-logStatusDiscard message naming the budget. The instance stays at its last accepted integration point:
-<code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> says where, outputs and the FMU state can still be read, and a
-state saved before the step can be restored to retry with shorter steps.</p>
+communicationStepSize/s) right-hand-side evaluations, and never more than the parameter
+<code>{ceiling_name}</code> (default {ceiling:e}: about 2 s of work on the reference machine, so no call blocks its
+importer for longer, however long the step). The default model needs about 15&nbsp;500 per simulated second, so no
+sensible step comes near it (a 1000 s step uses 0.02&nbsp;% of its budget and 39&nbsp;% of the ceiling). With extreme
+parameters (for example <code>b2</code> = &minus;1e12, a finite-time blow-up) the adaptive step collapses; the step
+then ends in <code>fmi2Discard</code> when the budget runs out (within about 0.1 s of wall time for steps up to 20 ms)
+instead of blocking the importer, with a logStatusDiscard message naming the budget. The instance stays at its last
+accepted integration point: <code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> says where, outputs and the FMU
+state can still be read, and a state saved before the step can be restored to retry with shorter steps. In FMI 3.0 an
+importer that instantiated with <code>earlyReturnAllowed</code> gets an early return instead: <code>fmi3OK</code>,
+<code>earlyReturn</code> = true and <code>lastSuccessfulTime</code> where the step stopped, from which the next step goes
+on, to the same bits as if the steps had been split there. Evaluations, not wall time, so where a step stops does not
+depend on the machine.</p>
 
 <h2>Variables</h2>
 <table><tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>valid range</th><th>description</th></tr>
@@ -561,6 +566,8 @@ r = simulate_fmu("NoseGearShimmy.fmu", stop_time=10.0, output_interval=1e-3, inp
         figure = SIGN_FIGURE.0.trim_start_matches("documentation/"),
         budget_min = shimmy_fmu::gear::DOSTEP_MIN_EVALUATIONS,
         budget_rate = shimmy_fmu::gear::DOSTEP_EVALUATIONS_PER_SECOND,
+        ceiling_name = shimmy_fmu::gear::WORK_CEILING_NAME,
+        ceiling = shimmy_fmu::gear::DEFAULT_WORK_CEILING,
         outs = outputs
             .iter()
             .map(|o| format!("<code>{o}</code>"))

@@ -12,7 +12,9 @@
  * fmi3EnterInitializationMode), takes the FMU state half-way, serializes, deserializes
  * and restores it and replays from there (bit-identical), and sends bad inputs (NULL
  * arrays, NaN, an unknown value reference, nValues that does not match, a corrupted
- * state, a function of an interface type the FMU does not provide).
+ * state, a function of an interface type the FMU does not provide); then runs DURATION s as
+ * one step in two further instances, one at the default work ceiling and one, allowed to
+ * return early, at a ceiling of 5000 evaluations, stepping on from each early return.
  *
  * prints, one item a line (the format of tests/c/master.c):
  *   symbols 75
@@ -20,6 +22,7 @@
  *   instantiated WHAT NULL LOGGED   a refused instantiation (wrong token, Model Exchange)
  *   refused WHAT STATUS LOGGED
  *   replayed N
+ *   early_returns N       (the last psi equal in both)
  *   other_messages N
  *   psi_final %.17g, amplitude %.17g, OK
  */
@@ -176,6 +179,44 @@ int main(int argc, char **argv) {
     free(trajectory);
     CHECK(fmi3Terminate(c));
     fmi3FreeInstance(c);
+
+    /* The per-call work ceiling (maxEvaluationsPerStep): instantiated with
+     * earlyReturnAllowed, one step of DURATION s at a ceiling of 5000 evaluations returns
+     * early, fmi3OK, at lastSuccessfulTime, and stepping on from there ends where one
+     * uninterrupted step does, to the bit. */
+    const fmi3ValueReference vr_ceiling = 126;
+    double psi_whole = 0.0, psi_pieces = 0.0;
+    long early_returns = 0;
+    for (int pieces = 0; pieces < 2; pieces++) {
+        fmi3Instance u = fmi3InstantiateCoSimulation("ceiling", token, "/tmp/", fmi3False, fmi3False,
+            fmi3False, pieces ? fmi3True : fmi3False, NULL, 0, NULL, logger, NULL);
+        if (!u) FAIL("fmi3InstantiateCoSimulation returned NULL");
+        double ceiling = pieces ? 5e3 : 4e7;
+        CHECK(fmi3EnterInitializationMode(u, tolerance_defined, tolerance, 0.0, fmi3False, 0.0));
+        CHECK(fmi3SetInt32(u, &vr_tyre, 1, &tyre_model, 1));
+        CHECK(fmi3SetFloat64(u, &vr_v, 1, &speed, 1));
+        CHECK(fmi3SetFloat64(u, &vr_ceiling, 1, &ceiling, 1));
+        CHECK(fmi3ExitInitializationMode(u));
+        double at = 0.0;
+        for (;;) {
+            CHECK(fmi3DoStep(u, at, duration - at, fmi3True, &event, &terminate, &early, &reached));
+            if (event || terminate) FAIL("ceiling step: event %d terminate %d", event, terminate);
+            if (!early) {
+                if (reached != duration) FAIL("lastSuccessfulTime %.17g at the end %.17g", reached, duration);
+                break;
+            }
+            if (!pieces) FAIL("an early return without earlyReturnAllowed");
+            if (!(reached > at && reached < duration)) FAIL("early return at %.17g from %.17g", reached, at);
+            at = reached;
+            early_returns++;
+        }
+        CHECK(fmi3GetFloat64(u, &vr_psi, 1, pieces ? &psi_pieces : &psi_whole, 1));
+        CHECK(fmi3Terminate(u));
+        fmi3FreeInstance(u);
+    }
+    printf("early_returns %ld\n", early_returns);
+    if (memcmp(&psi_whole, &psi_pieces, sizeof psi_whole) != 0)
+        FAIL("after %ld early returns psi %.17g, uninterrupted %.17g", early_returns, psi_pieces, psi_whole);
     close_library(lib);
     printf("other_messages %d\n", others_logged);
     printf("psi_final %.17g\namplitude %.17g\nOK\n", psi_final, 0.5 * (hi - lo));

@@ -194,7 +194,7 @@ def parse_master(stdout):
             run["psi"].append(struct.unpack("<d", bytes.fromhex(words[2])[::-1])[0])
         elif words[0] == "refused" and words[1] != "wrong-guid":
             run["refused"][words[1]] = (int(words[2]), int(words[3]))
-        elif words[0] in ("symbols", "replayed", "other_messages"):
+        elif words[0] in ("symbols", "replayed", "other_messages", "early_returns"):
             run[words[0]] = int(words[1])
         elif words[0] in ("psi_final", "amplitude"):
             run[words[0]] = float(words[1])

@@ -183,6 +183,53 @@ def test_fmpy_state_round_trip_and_the_other_standards_state_refused(fmus, tyre,
         s.freeInstance()
 
 
+def test_a_step_past_the_work_ceiling_returns_early_where_the_importer_allows_it(fmus, tmp_path):
+    """maxEvaluationsPerStep bounds the work of one call however long the step: through
+    FMPy's FMU3Slave instantiated with earlyReturnAllowed, a 20 s step at a ceiling of
+    1e5 evaluations (about 6 s of simulated time each) returns early, fmi3OK, with
+    lastSuccessfulTime where it stopped; stepping on from there reaches 20 s with psi to
+    the bit of one uninterrupted step. Instantiated without earlyReturnAllowed the same
+    step is not completed."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+    from fmpy.fmi1 import FMICallException
+    md = read_model_description(fmus[1])
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    directory = extract(fmus[1], str(tmp_path / "3"))
+
+    def slave(name, early, ceiling):
+        s = FMU3Slave(guid=md.guid, unzipDirectory=directory, modelIdentifier="NoseGearShimmy",
+                      instanceName=name)
+        s.instantiate(earlyReturnAllowed=early)
+        s.enterInitializationMode(startTime=0.0)
+        s.setFloat64([vr["V"], vr["maxEvaluationsPerStep"]], [30.0, ceiling])
+        s.exitInitializationMode()
+        return s
+
+    end = 20.0
+    whole = slave("whole", False, 4e7)
+    assert whole.doStep(0.0, end)[2] is False
+    pieces = slave("pieces", True, 1e5)
+    t, stops = 0.0, []
+    while True:
+        event, terminate, early, last = pieces.doStep(t, end - t)
+        assert not event and not terminate
+        if not early:
+            assert last == end
+            break
+        assert t < last < end
+        stops.append(last)
+        t = last
+    assert len(stops) >= 2, stops
+    assert pieces.getFloat64([vr["psi"]]) == whole.getFloat64([vr["psi"]])
+    refused = slave("refused", False, 1e5)
+    with pytest.raises(FMICallException):
+        refused.doStep(0.0, end)
+    for s in (whole, pieces):
+        s.terminate()
+        s.freeInstance()
+
+
 def test_the_c_master_on_fmi3functions_h_gives_the_fmi2_c_masters_bits(fmus, libraries, tmp_path):
     from fmpy import read_model_description
     assert os.path.isfile(os.path.join(fmpy_headers(), "fmi3Functions.h"))
@@ -195,6 +242,9 @@ def test_the_c_master_on_fmi3functions_h_gives_the_fmi2_c_masters_bits(fmus, lib
         assert o3.returncode == 0, o3.stderr[-2000:]
         r2, r3 = parse_master(o2.stdout), parse_master(o3.stdout)
         assert r3["ok"] and r3["symbols"] == 75 and r3["replayed"] == 500
+        # One 1 s step at a ceiling of 5000 evaluations: early returns, then the bits of
+        # an uninterrupted step (the master checks them).
+        assert r3["early_returns"] >= 2, r3
         assert len(r3["psi"]) == 1000
         assert np.array_equal(r2["psi"].view(np.uint64), r3["psi"].view(np.uint64)), tyre
         for what in ["unknown-value-reference", "null-value-array", "null-reference-array",

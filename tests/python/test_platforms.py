@@ -235,6 +235,7 @@ def test_win64_under_wine_equals_linux64_to_the_last_bit_through_fmi3(masters3, 
     run = parse_master(windows)
     assert run["ok"] and run["symbols"] == 75 and len(run["psi"]) == 1000
     assert run["replayed"] == 500, "the mid-run FMU state restored and replayed bit-identically"
+    assert run["early_returns"] >= 2, "a step past the work ceiling returned early (the DLL too)"
     assert run["refused"] and all(status == 3 and logged == 1 for status, logged in run["refused"].values())
     # The messages of the refusals, not only their count, are the Linux build's (the
     # logger's lines, "STATUS CATEGORY: MESSAGE"; Wine adds notes of its own).

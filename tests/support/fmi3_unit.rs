@@ -72,6 +72,16 @@ pub struct StepResult {
 
 impl Unit3 {
     pub fn new(f: Fmi3Functions, token: &CStr, logging_on: bool) -> Option<Unit3> {
+        Unit3::new_allowing(f, token, logging_on, false)
+    }
+
+    /// [`Unit3::new`] with `earlyReturnAllowed` as given.
+    pub fn new_allowing(
+        f: Fmi3Functions,
+        token: &CStr,
+        logging_on: bool,
+        early_return_allowed: bool,
+    ) -> Option<Unit3> {
         let log = Box::new(Log3::default());
         let name = CString::new("u3").unwrap();
         let c = unsafe {
@@ -82,7 +92,7 @@ impl Unit3 {
                 false,
                 logging_on,
                 false,
-                false,
+                early_return_allowed,
                 null(),
                 0,
                 &*log as *const Log3 as *mut _,

@@ -317,6 +317,7 @@ impl FmuModel for Oscillator {
         let fail = |why: String| StepFailed {
             reached: current,
             why,
+            resumable: false,
         };
         let [x, v] = self.state.ok_or_else(|| fail("not initialised".into()))?;
         let ([m, c, k, ..], fd) = (self.params, self.rate());

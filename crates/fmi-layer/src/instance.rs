@@ -184,6 +184,10 @@ pub struct Instance<M> {
     /// The decoded `fmuResourceLocation` (kept for logs).
     pub(crate) resource_dir: Option<PathBuf>,
     pub(crate) core: Core<M>,
+    /// FMI 3.0 `earlyReturnAllowed`: a step the model can go on from may end early.
+    pub(crate) early_return_allowed: bool,
+    /// Whether the last DoStep returned early (FMI 3.0 `earlyReturn`).
+    pub(crate) returned_early: bool,
 }
 
 /// Relative tolerance for comparing communication points.
@@ -254,6 +258,8 @@ impl<M: FmuModel> Instance<M> {
             logger,
             resource_dir,
             core: Core::default(),
+            early_return_allowed: false,
+            returned_early: false,
         }
     }
 
@@ -898,6 +904,7 @@ impl<M: FmuModel> Instance<M> {
         if !acceptable {
             return self.refuse_step(current, step);
         }
+        self.returned_early = false;
         match self.core.model.do_step(current, step) {
             Ok(()) => {
                 self.core.time = end;
@@ -906,6 +913,12 @@ impl<M: FmuModel> Instance<M> {
             }
             Err(failed) => self.step_failed(current, end, failed),
         }
+    }
+
+    /// Whether the last DoStep ended early at `last_successful_time`, the instance
+    /// there and ready for the next step (FMI 3.0 `earlyReturn`).
+    pub fn returned_early(&self) -> bool {
+        self.returned_early
     }
 
     #[cold]
@@ -956,6 +969,19 @@ impl<M: FmuModel> Instance<M> {
     fn step_failed(&mut self, current: f64, end: f64, failed: StepFailed) -> fmi2Status {
         let F = self.names().do_step;
         let reached = failed.reached;
+        // An early return must make progress, or an importer that goes on from it loops.
+        if failed.resumable && self.early_return_allowed && reached > self.core.time {
+            self.core.time = reached;
+            self.core.last_successful_time = reached;
+            self.returned_early = true;
+            self.event(&format!(
+                "{F}: step {current} s -> {end} s returned early at {} = {reached} s ({}); \
+                 the next step goes on from there",
+                self.names().last_successful_time,
+                failed.why
+            ));
+            return fmi2OK;
+        }
         self.core.last_successful_time = reached;
         self.core.state = FmuState::StepFailed;
         // FMI 2.0: fmi2Discard, then the status getters answer. FMI 3.0's

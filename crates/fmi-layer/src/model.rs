@@ -133,6 +133,10 @@ pub struct StepFailed {
     /// The last time the model reached (it stays there, consistent).
     pub reached: f64,
     pub why: String,
+    /// Whether the model can go on from `reached` as if the step had been split there
+    /// (it ran out of the work allowed for one call, nothing went wrong): an FMI 3.0
+    /// importer that allows it then gets an early return instead of a failed step.
+    pub resumable: bool,
 }
 
 /// Messages a model has for the importer while it serves a call: events (logged under

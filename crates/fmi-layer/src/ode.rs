@@ -265,6 +265,7 @@ impl<M: OdeModel> FmuModel for Ode<M> {
                     "a {step} s step needs {n:e} substeps of at most {} s",
                     M::MAX_STEP
                 ),
+                resumable: false,
             });
         }
         let h = step / n;
@@ -281,6 +282,7 @@ impl<M: OdeModel> FmuModel for Ode<M> {
                     "the state is not finite at t = {} s; the instance stays at t = {current} s",
                     current + step
                 ),
+                resumable: false,
             });
         }
         let mut inputs = self.inputs.clone();

@@ -33,13 +33,14 @@ use shimmy_core::simulation::{Simulation, StepFailure};
 /// `modelIdentifier` and `modelName`.
 pub const MODEL_IDENTIFIER: &str = "NoseGearShimmy";
 
-/// The version of the gear's FMU state ([`ModelInfo::state_version`]). 6: the FMI layer's
+/// The version of the gear's FMU state ([`ModelInfo::state_version`]). 7: the FMI layer's
 /// envelope (state-machine state, start and stop time, communication point) and then
-/// the gear's part described at [`Gear::encode`]. Earlier: 5 had no ground drift (von
+/// the gear's part described at [`Gear::encode`]. Earlier: 6 had no work ceiling; 5 had
+/// no ground drift (von
 /// Schlippe's trace was kept in the gear frame); 4 had no coupling inputs; 3 stored the
 /// parameters twice, before the FMI layer was generic over the model; 2 had no tolerance
 /// flag; 1 held 5-coefficient delay segments and no integration method.
-pub const STATE_VERSION: u32 = 6;
+pub const STATE_VERSION: u32 = 7;
 
 /// The units the variable table uses, with their SI base-unit exponents (kg, m, s, A, K,
 /// mol, cd, rad).
@@ -171,30 +172,60 @@ pub const DOSTEP_MIN_EVALUATIONS: u64 = 2_000_000;
 /// long steps).
 pub const DOSTEP_EVALUATIONS_PER_SECOND: f64 = 1e8;
 
-/// The evaluation budget of a DoStep of `step` seconds: max(minimum, rate × step). The
-/// integrator's own limit of 5·10⁷ attempted steps per advance still applies above it.
-pub fn dostep_evaluation_budget(step: f64) -> u64 {
-    // `as` saturates: a huge or non-finite product becomes u64::MAX (no budget), and
-    // NaN becomes 0 before max(); do_step only passes finite steps > 0.
-    ((DOSTEP_EVALUATIONS_PER_SECOND * step) as u64).max(DOSTEP_MIN_EVALUATIONS)
+/// The default of [`WORK_CEILING_NAME`]: the most evaluations any one DoStep may use,
+/// however long the step. At 20–50 ns per evaluation on the reference machine (the
+/// stiffest admissible corners cost the most) 4·10⁷ of them take 0.8–2 s, so no call
+/// blocks its importer for longer than about 2 s; the default model needs 15 500 per
+/// simulated second, so steps up to about 2500 s are unaffected.
+pub const DEFAULT_WORK_CEILING: f64 = 4e7;
+
+/// The parameter that sets the per-call work ceiling (value reference
+/// [`WORK_CEILING_VR`]): an FMU setting, not a part of the gear's model, so it lives here
+/// and not in `PARAMETERS` (changing it changes nothing of the solution, only where a
+/// step that needs more than it stops).
+pub const WORK_CEILING_NAME: &str = "maxEvaluationsPerStep";
+pub const WORK_CEILING_VR: u32 = 126;
+const WORK_CEILING_RANGE: Range = Range::closed(1e3, 1e15);
+
+/// The evaluation budget of a DoStep of `step` seconds: max(minimum, rate × step), at
+/// most `ceiling`. The integrator's own limit of 5·10⁷ attempted steps per advance
+/// still applies above it.
+pub fn dostep_evaluation_budget(step: f64, ceiling: f64) -> u64 {
+    // `as` saturates: a huge or non-finite product becomes u64::MAX, and NaN becomes 0
+    // before max(); do_step only passes finite steps > 0 and the ceiling is in range.
+    ((DOSTEP_EVALUATIONS_PER_SECOND * step) as u64)
+        .max(DOSTEP_MIN_EVALUATIONS)
+        .min(ceiling as u64)
 }
 
 /// What a DoStep the integrator could not complete tells the importer.
 #[cold]
 #[inline(never)]
-fn step_failure(failure: StepFailure, reached: f64, step: f64, budget: u64) -> StepFailed {
+fn step_failure(
+    failure: StepFailure,
+    reached: f64,
+    step: f64,
+    budget: u64,
+    ceiling: f64,
+) -> StepFailed {
+    let resumable = matches!(failure, StepFailure::EvaluationBudget { .. });
     let why = match failure {
         StepFailure::EvaluationBudget { evaluations, .. } => format!(
             "work budget of this DoStep exhausted: integration needed more than \
              {budget} right-hand-side evaluations for a {step} s step (budget \
              max({DOSTEP_MIN_EVALUATIONS}, {DOSTEP_EVALUATIONS_PER_SECOND:e} per \
-             simulated second)) and stopped at t = {reached} s after {evaluations} \
-             evaluations (stiff or extreme parameters?); the instance stays at \
-             that last accepted point"
+             simulated second), at most {WORK_CEILING_NAME} = {ceiling:e}) and \
+             stopped at t = {reached} s after {evaluations} evaluations (a long step, \
+             or stiff or extreme parameters); the instance stays at that last \
+             accepted point"
         ),
         other => other.to_string(),
     };
-    StepFailed { reached, why }
+    StepFailed {
+        reached,
+        why,
+        resumable,
+    }
 }
 
 /// Default forward speed: above both tyre models' onset speeds, so the default experiment
@@ -346,7 +377,29 @@ fn parameter(index: usize, spec: &'static ParamSpec) -> Variable {
 }
 
 const SIGNAL_COUNT: usize = 2 + OUTPUTS.len() + COUPLING_INPUTS.len();
-const VARIABLE_COUNT: usize = SIGNAL_COUNT + PARAMETER_COUNT;
+const VARIABLE_COUNT: usize = SIGNAL_COUNT + PARAMETER_COUNT + 1;
+
+/// The binding index of [`WORK_CEILING_NAME`]: after the model's parameters.
+const WORK_CEILING: usize = PARAMETER_COUNT;
+
+/// The FMU's own parameter, after the model's (value references rise with the table).
+const WORK_CEILING_VARIABLE: Variable = Variable {
+    name: WORK_CEILING_NAME,
+    vr: WORK_CEILING_VR,
+    causality: Causality::Parameter,
+    variability: Variability::Tunable,
+    initial: Initial::Exact,
+    var_type: VarType::Real,
+    unit: None,
+    display_unit: None,
+    start: Some(DEFAULT_WORK_CEILING),
+    description: "Most right-hand-side evaluations one DoStep may use, however long the step: the per-call work ceiling (the default is about 2 s of work on the reference machine); a step that needs more ends early (FMI 3.0 with earlyReturnAllowed) or is discarded",
+    codes: &[],
+    range: Some(WORK_CEILING_RANGE),
+    output_dependencies: &[],
+    initial_dependencies: Dependencies::Listed(&[]),
+    binding: Binding::Parameter(WORK_CEILING),
+};
 
 /// Inputs and outputs, in value-reference order.
 const SIGNALS: [Variable; SIGNAL_COUNT] = {
@@ -415,6 +468,7 @@ pub fn all() -> &'static [Variable] {
     TABLE.get_or_init(|| {
         std::array::from_fn(|i| match i.checked_sub(SIGNAL_COUNT) {
             None => SIGNALS[i],
+            Some(WORK_CEILING) => WORK_CEILING_VARIABLE,
             Some(p) => parameter(p, &PARAMETERS[p]),
         })
     })
@@ -555,6 +609,8 @@ pub struct Gear {
     /// Whether the importer set the parameter `tolerance` itself: it then wins over the
     /// tolerance of fmi2SetupExperiment, whichever of the two came first.
     pub(crate) tolerance_explicit: bool,
+    /// [`WORK_CEILING_NAME`].
+    pub(crate) work_ceiling: f64,
 }
 
 impl Default for Gear {
@@ -563,6 +619,7 @@ impl Default for Gear {
             phase: Phase::Setup(Parameters::default()),
             inputs: InputValues::default(),
             tolerance_explicit: false,
+            work_ceiling: DEFAULT_WORK_CEILING,
         }
     }
 }
@@ -639,6 +696,9 @@ impl FmuModel for Gear {
     }
 
     fn parameter(&self, index: usize) -> f64 {
+        if index == WORK_CEILING {
+            return self.work_ceiling;
+        }
         PARAMETERS
             .get(index)
             .map_or(f64::NAN, |spec| (spec.get)(self.params()))
@@ -665,8 +725,11 @@ impl FmuModel for Gear {
         let mut params_changed = false;
         let mut inputs_changed = false;
         let mut tolerance_set = false;
+        let mut work_ceiling = self.work_ceiling;
         for (v, value) in changes {
             match v.binding {
+                // In range: the layer checked it against the variable's.
+                Binding::Parameter(WORK_CEILING) => work_ceiling = value,
                 Binding::Parameter(i) => {
                     let Some(spec) = PARAMETERS.get(i) else {
                         return Err(format!("variable '{}' has no parameter", v.name));
@@ -705,6 +768,7 @@ impl FmuModel for Gear {
             Phase::Setup(p) => *p = params,
         }
         self.inputs = inputs;
+        self.work_ceiling = work_ceiling;
         if tolerance_set && !self.tolerance_explicit {
             self.tolerance_explicit = true;
             notes.event(&format!(
@@ -803,23 +867,22 @@ impl FmuModel for Gear {
             return Err(StepFailed {
                 reached: f64::NAN,
                 why: "no simulation (internal inconsistency)".into(),
+                resumable: false,
             });
         };
         let end = current + step;
-        let budget = dostep_evaluation_budget(step);
-        match sim.advance_to_within(end, budget) {
-            Ok(()) => {
-                let i = sim.inputs();
-                self.inputs.speed = i.speed_at(end);
-                self.inputs.load = i.load_at(end);
-                // Held coupling inputs (the usual case) keep their values.
-                if sim.coupled() && !i.coupling.is_held() {
-                    self.inputs.coupling = i.coupling.rebased(end - i.t_ref);
-                }
-                Ok(())
-            }
-            Err(failure) => Err(step_failure(failure, sim.time(), step, budget)),
+        let budget = dostep_evaluation_budget(step, self.work_ceiling);
+        let result = sim.advance_to_within(end, budget);
+        // The inputs' values where the simulation now is (the end, or where a step that
+        // ran out of work stopped, from which the importer may go on).
+        let (i, reached) = (sim.inputs(), sim.time());
+        self.inputs.speed = i.speed_at(reached);
+        self.inputs.load = i.load_at(reached);
+        // Held coupling inputs (the usual case) keep their values.
+        if sim.coupled() && !i.coupling.is_held() {
+            self.inputs.coupling = i.coupling.rebased(reached - i.t_ref);
         }
+        result.map_err(|failure| step_failure(failure, reached, step, budget, self.work_ceiling))
     }
 
     /// Simulation flag (u8), then either every parameter of `PARAMETERS` (count u64,
@@ -828,7 +891,8 @@ impl FmuModel for Gear {
     /// integration method, tyre memory incl. the von Schlippe delay history of
     /// 8-coefficient segments); speed, speed rate, load, load rate (f64); whether the
     /// parameter `tolerance` was set explicitly (u8).
-    /// After the load rate: value and rate (f64) of each coupling input (since version 5).
+    /// After the load rate: value and rate (f64) of each coupling input (since version 5);
+    /// after the tolerance flag, the work ceiling (f64, since version 7).
     fn encode(&self, w: &mut Writer) {
         match &self.phase {
             Phase::Setup(params) => {
@@ -849,6 +913,7 @@ impl FmuModel for Gear {
             w.f64s(&[ramp.value, ramp.rate]);
         }
         w.bool(self.tolerance_explicit);
+        w.f64(self.work_ceiling);
     }
 
     fn decode(r: &mut Reader) -> Result<Self, String> {
@@ -895,6 +960,12 @@ impl FmuModel for Gear {
             inputs.set_rate(COUPLING + j, rate);
         }
         let tolerance_explicit = r.bool("tolerance flag").map_err(decode_error)?;
+        let work_ceiling = r.f64(WORK_CEILING_NAME).map_err(decode_error)?;
+        if !WORK_CEILING_RANGE.contains(work_ceiling) {
+            return Err(format!(
+                "{WORK_CEILING_NAME} = {work_ceiling} is out of range"
+            ));
+        }
         if let Phase::Running(sim) = &phase {
             let i = sim.inputs();
             if !(i.load.abs() <= MAX_LOAD && i.load_rate.is_finite()) {
@@ -913,6 +984,7 @@ impl FmuModel for Gear {
             phase,
             inputs,
             tolerance_explicit,
+            work_ceiling,
         })
     }
 }
@@ -932,7 +1004,10 @@ mod tests {
             }
         }
         assert!(lookup(SIGNAL_COUNT as u32).is_none());
-        let past_the_last = PARAMETERS.iter().map(|p| p.value_reference).max().unwrap() + 1;
+        let past_the_last = WORK_CEILING_VR + 1;
+        assert!(PARAMETERS
+            .iter()
+            .all(|p| p.value_reference < WORK_CEILING_VR));
         assert!(lookup(past_the_last).is_none());
         assert!(lookup(99).is_none());
     }

@@ -153,9 +153,11 @@ unsafe fn instantiate_co_simulation<M: FmuModel>(
     let logger = Logger::new_fmi3(log, env, &name, M::info().log_categories, logging_on);
     // FMI 3.0 passes a native path (with a trailing separator), not a URI.
     let resource_dir = c_str(resource_path).map(PathBuf::from);
-    let inst = Instance::<M>::new_for(API, &name, logger, resource_dir);
+    let mut inst = Instance::<M>::new_for(API, &name, logger, resource_dir);
+    inst.early_return_allowed = early_return_allowed;
     inst.event(&format!(
-        "instantiated (resources: {}; earlyReturnAllowed = {early_return_allowed}: this FMU never returns early)",
+        "instantiated (resources: {}; earlyReturnAllowed = {early_return_allowed}: a step that runs out of its work budget {})",
+        if early_return_allowed { "returns early" } else { "is not completed" },
         inst.resource_dir
             .as_ref()
             .map(|p| p.display().to_string())
@@ -422,10 +424,11 @@ pub unsafe extern "C" fn fmi3DoStep<M: FmuModel>(
             }
         }
         let status = inst.do_step(currentCommunicationPoint, communicationStepSize);
-        // No events (hasEventMode = false) and never an early return; a step that
-        // could not be completed asks the importer to stop (or to restore a state).
+        // No events (hasEventMode = false); an early return only where the importer
+        // allowed it and the model can go on; a step that could not be completed asks
+        // the importer to stop (or to restore a state).
         *eventHandlingNeeded = false;
-        *earlyReturn = false;
+        *earlyReturn = inst.returned_early();
         *terminateSimulation = inst.state() == FmuState::StepFailed;
         *lastSuccessfulTime = inst.core().last_successful_time();
         status
