@@ -85,28 +85,29 @@ fn fmi3_gear(early_return_allowed: bool, ceiling: f64) -> Unit3 {
 
 #[test]
 fn an_fmi3_step_returns_early_and_goes_on_to_the_bits_of_an_uninterrupted_run() {
-    let end = 20.0;
+    let target = 20.0;
     // von Schlippe: its delay memory must carry over the early returns too.
+    let u = fmi3_gear(true, SMALL_CEILING);
+    let (mut t, mut early_returns) = (0.0, 0);
+    let end = loop {
+        let r = u.step(t, target - t);
+        assert_eq!(r.status, fmi3OK, "{}", u.log.last());
+        assert!(!r.terminate && !r.event_handling_needed);
+        if !r.early_return {
+            // t + (target − t): the target within a rounding unit.
+            assert!((r.last_successful_time - target).abs() <= 1e-12 * target);
+            break r.last_successful_time;
+        }
+        assert!(r.last_successful_time > t && r.last_successful_time < target);
+        t = r.last_successful_time;
+        early_returns += 1;
+    };
+    assert!(early_returns >= 2, "{early_returns}");
+    // One uninterrupted step to the same end.
     let reference = fmi3_gear(false, DEFAULT_WORK_CEILING);
     let r = reference.step(0.0, end);
     assert_eq!(r.status, fmi3OK, "{}", reference.log.last());
     assert!(!r.early_return);
-
-    let u = fmi3_gear(true, SMALL_CEILING);
-    let (mut t, mut early_returns) = (0.0, 0);
-    loop {
-        let r = u.step(t, end - t);
-        assert_eq!(r.status, fmi3OK, "{}", u.log.last());
-        assert!(!r.terminate && !r.event_handling_needed);
-        if !r.early_return {
-            assert_eq!(r.last_successful_time, end);
-            break;
-        }
-        assert!(r.last_successful_time > t && r.last_successful_time < end);
-        t = r.last_successful_time;
-        early_returns += 1;
-    }
-    assert!(early_returns >= 2, "{early_returns}");
     let (_, a) = reference.get(&OUTPUTS);
     let (_, b) = u.get(&OUTPUTS);
     assert_eq!(

@@ -490,7 +490,7 @@ accepted integration point: <code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</cod
 state can still be read, and a state saved before the step can be restored to retry with shorter steps. In FMI 3.0 an
 importer that instantiated with <code>earlyReturnAllowed</code> gets an early return instead: <code>fmi3OK</code>,
 <code>earlyReturn</code> = true and <code>lastSuccessfulTime</code> where the step stopped, from which the next step goes
-on, to the same bits as if the steps had been split there. Evaluations, not wall time, so where a step stops does not
+on, to the bits of one uninterrupted step to the same end. Evaluations, not wall time, so where a step stops does not
 depend on the machine.</p>
 
 <h2>Variables</h2>

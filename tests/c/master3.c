@@ -183,11 +183,13 @@ int main(int argc, char **argv) {
     /* The per-call work ceiling (maxEvaluationsPerStep): instantiated with
      * earlyReturnAllowed, one step of DURATION s at a ceiling of 5000 evaluations returns
      * early, fmi3OK, at lastSuccessfulTime, and stepping on from there ends where one
-     * uninterrupted step does, to the bit. */
+     * uninterrupted step to the same end does, to the bit. (The pieces run first: the
+     * end a step from t by DURATION - t reaches is DURATION within a rounding unit.) */
     const fmi3ValueReference vr_ceiling = 126;
-    double psi_whole = 0.0, psi_pieces = 0.0;
+    double psi_whole = 0.0, psi_pieces = 0.0, end = duration;
     long early_returns = 0;
-    for (int pieces = 0; pieces < 2; pieces++) {
+    for (int whole = 0; whole < 2; whole++) {
+        int pieces = !whole;
         fmi3Instance u = fmi3InstantiateCoSimulation("ceiling", token, "/tmp/", fmi3False, fmi3False,
             fmi3False, pieces ? fmi3True : fmi3False, NULL, 0, NULL, logger, NULL);
         if (!u) FAIL("fmi3InstantiateCoSimulation returned NULL");
@@ -197,12 +199,14 @@ int main(int argc, char **argv) {
         CHECK(fmi3SetFloat64(u, &vr_v, 1, &speed, 1));
         CHECK(fmi3SetFloat64(u, &vr_ceiling, 1, &ceiling, 1));
         CHECK(fmi3ExitInitializationMode(u));
-        double at = 0.0;
+        double at = 0.0, target = pieces ? duration : end;
         for (;;) {
-            CHECK(fmi3DoStep(u, at, duration - at, fmi3True, &event, &terminate, &early, &reached));
+            CHECK(fmi3DoStep(u, at, target - at, fmi3True, &event, &terminate, &early, &reached));
             if (event || terminate) FAIL("ceiling step: event %d terminate %d", event, terminate);
             if (!early) {
-                if (reached != duration) FAIL("lastSuccessfulTime %.17g at the end %.17g", reached, duration);
+                if (fabs(reached - target) > 1e-12 * target)
+                    FAIL("lastSuccessfulTime %.17g at the end %.17g", reached, target);
+                if (pieces) end = reached;
                 break;
             }
             if (!pieces) FAIL("an early return without earlyReturnAllowed");

@@ -206,21 +206,22 @@ def test_a_step_past_the_work_ceiling_returns_early_where_the_importer_allows_it
         s.exitInitializationMode()
         return s
 
-    end = 20.0
-    whole = slave("whole", False, 4e7)
-    assert whole.doStep(0.0, end)[2] is False
+    target = 20.0
     pieces = slave("pieces", True, 1e5)
     t, stops = 0.0, []
     while True:
-        event, terminate, early, last = pieces.doStep(t, end - t)
+        event, terminate, early, last = pieces.doStep(t, target - t)
         assert not event and not terminate
         if not early:
-            assert last == end
+            assert last == pytest.approx(target, rel=1e-12)  # t + (target - t)
+            end = last
             break
-        assert t < last < end
+        assert t < last < target
         stops.append(last)
         t = last
     assert len(stops) >= 2, stops
+    whole = slave("whole", False, 4e7)
+    assert whole.doStep(0.0, end)[2] is False
     assert pieces.getFloat64([vr["psi"]]) == whole.getFloat64([vr["psi"]])
     refused = slave("refused", False, 1e5)
     with pytest.raises(FMICallException):

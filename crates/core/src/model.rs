@@ -156,9 +156,9 @@ impl Coupling {
         }
     }
 
-    /// ∫₀^dt (v_P − lever·r) dτ: how far the ground under an airframe point `lever`
-    /// behind the swivel moves across the airframe in `dt` after the reference time
-    /// (exact: the inputs are linear in time).
+    /// ∫₀^dt (v_P − lever·r) dτ: how far an airframe point `lever` behind the swivel
+    /// moves sideways over the ground in `dt` after the reference time (the ground under
+    /// it moves across the airframe by minus that; exact: the inputs are linear in time).
     pub fn ground_drift_after(&self, lever: f64, dt: f64) -> f64 {
         let (v, r) = (self.lateral_velocity, self.yaw_rate);
         let velocity = v.value - lever * r.value;

@@ -276,25 +276,37 @@ impl Poly {
         Some(count)
     }
 
+    /// |p(x)| below which its sign is rounding: a few ulps of the sum of its terms.
+    fn rounding_at(&self, x: f64) -> f64 {
+        let terms = self
+            .coefficients()
+            .iter()
+            .rev()
+            .fold(0.0, |acc, c| acc * x.abs() + c.abs());
+        64.0 * f64::EPSILON * terms
+    }
+
     /// The simple real roots in (lo, hi), increasing, into `roots`; returns how many.
     /// Between consecutive roots of p′ (found the same way) p is monotone, and has a
-    /// root there where it changes sign.
-    fn real_roots(&self, lo: f64, hi: f64, roots: &mut [f64; MAX_DEGREE]) -> usize {
+    /// root there where it changes sign. None where p is within rounding of zero at one
+    /// of them (a double root, or two roots closer than rounding can tell apart), where
+    /// the signs cannot say how many roots there are.
+    fn real_roots(&self, lo: f64, hi: f64, roots: &mut [f64; MAX_DEGREE]) -> Option<usize> {
         let degree = self.degree();
         if degree == 0 {
-            return 0;
+            return Some(0);
         }
         if degree == 1 {
             let root = -self.c[0] / self.c[1];
             if root > lo && root < hi {
                 roots[0] = root;
-                return 1;
+                return Some(1);
             }
-            return 0;
+            return Some(0);
         }
         if degree == 3 {
             if let Some(count) = self.cubic_roots(lo, hi, roots) {
-                return count;
+                return Some(count);
             }
         }
         let hi = if hi.is_finite() {
@@ -305,21 +317,26 @@ impl Poly {
         let mut points = [0.0; MAX_DEGREE + 1];
         points[0] = lo;
         let mut critical = [0.0; MAX_DEGREE];
-        let n_critical = self.derivative().real_roots(lo, hi, &mut critical);
+        let n_critical = self.derivative().real_roots(lo, hi, &mut critical)?;
+        for &x in &critical[..n_critical] {
+            if self.eval(x).abs() <= self.rounding_at(x) {
+                return None;
+            }
+        }
         points[1..=n_critical].copy_from_slice(&critical[..n_critical]);
         points[n_critical + 1] = hi;
         let mut count = 0;
         for w in points[..n_critical + 2].windows(2) {
             let (a, b) = (self.eval(w[0]), self.eval(w[1]));
-            if a == 0.0 && w[0] > lo {
-                roots[count] = w[0];
-                count += 1;
-            } else if (a > 0.0) != (b > 0.0) && b != 0.0 {
+            if (a > 0.0) != (b > 0.0) && a != 0.0 && b != 0.0 {
                 roots[count] = self.root_in(w[0], w[1]);
+                count += 1;
+            } else if b == 0.0 && w[1] < hi {
+                roots[count] = w[1];
                 count += 1;
             }
         }
-        count
+        Some(count)
     }
 }
 
@@ -367,7 +384,7 @@ pub fn crossing_frequencies(
         .plus_scaled(&q.squared_modulus_on_axis(), -1.0);
     let slope = f.derivative();
     let mut roots = [0.0; MAX_DEGREE];
-    let count = f.real_roots(0.0, f64::INFINITY, &mut roots);
+    let count = f.real_roots(0.0, f64::INFINITY, &mut roots)?;
     for (k, &u) in roots[..count].iter().enumerate() {
         let omega = u.sqrt();
         let i_omega = C64::new(0.0, omega);
@@ -379,7 +396,7 @@ pub fn crossing_frequencies(
             .iter()
             .rev()
             .fold(0.0, |acc, c| acc * u + c.abs());
-        let flat = s.is_nan() || s.abs() <= 1e-9 * slope_scale;
+        let flat = s.is_nan() || s.abs() <= 1e-6 * slope_scale;
         if flat || pv.norm_sqr() == 0.0 || qv.norm_sqr() == 0.0 {
             return None;
         }
@@ -444,7 +461,7 @@ mod tests {
 
     fn roots_of(p: &Poly, lo: f64, hi: f64) -> Vec<f64> {
         let mut roots = [0.0; MAX_DEGREE];
-        let n = p.real_roots(lo, hi, &mut roots);
+        let n = p.real_roots(lo, hi, &mut roots).unwrap();
         roots[..n].to_vec()
     }
 
@@ -467,7 +484,7 @@ mod tests {
             let mut by_formula = [0.0; MAX_DEGREE];
             let n = p.cubic_roots(-1e9, 1e9, &mut by_formula).unwrap();
             let mut critical = [0.0; MAX_DEGREE];
-            let m = p.derivative().real_roots(-1e9, 1e9, &mut critical);
+            let m = p.derivative().real_roots(-1e9, 1e9, &mut critical).unwrap();
             let mut points = vec![-1e9];
             points.extend(&critical[..m]);
             points.push(1e9);
@@ -487,6 +504,23 @@ mod tests {
             roots_of(&poly(&[0.0, -1.0, 0.0, 1.0]), 0.0, 10.0),
             vec![1.0]
         );
+    }
+
+    #[test]
+    fn a_double_root_is_undecided_rather_than_miscounted() {
+        // (x − 1)²(x − 3)(x − 4): the sign changes see only 3 and 4; 1 is a double root.
+        let p = poly(&[12.0, -31.0, 27.0, -9.0, 1.0]);
+        let mut roots = [0.0; MAX_DEGREE];
+        assert_eq!(p.real_roots(0.0, 10.0, &mut roots), None);
+        // Two roots 1e-9 apart are told apart only if rounding allows: never miscounted.
+        let q = poly(&[
+            (1.0 + 1e-9) * 3.0,
+            -(3.0 * (2.0 + 1e-9) + 1.0 + 1e-9),
+            3.0 + 2.0 + 1e-9,
+            -1.0,
+        ]);
+        let n = q.real_roots(0.0, 10.0, &mut roots);
+        assert!(n.is_none() || n == Some(3), "{n:?}");
     }
 
     #[test]

@@ -496,24 +496,27 @@ fn von_schlippe_keeps_the_drift_across_input_changes_and_saved_states() {
     };
     let mut once = coupled(p.clone(), FZ, ramps);
     let mut again = coupled(p, FZ, ramps);
-    let mut saved = None;
+    let mut saved: Option<Simulation> = None;
     for k in 1..=600 {
         let t = k as f64 * 1e-3;
         once.advance_to(t).unwrap();
         again.advance_to(t).unwrap();
         again.set_coupling(ramps.rebased(t));
-        if k == 300 {
-            let mut w = Writer::new();
-            once.write_state(&mut w);
-            saved = Some(Simulation::read_state(&mut Reader::new(&w.bytes)).unwrap());
-        }
-        if let Some(restored) = saved.as_mut().filter(|_| k > 300) {
+        if let Some(restored) = saved.as_mut() {
             restored.advance_to(t).unwrap();
+            restored.set_coupling(ramps.rebased(t));
             assert_eq!(
                 restored.outputs().in_order().map(f64::to_bits),
-                once.outputs().in_order().map(f64::to_bits),
+                again.outputs().in_order().map(f64::to_bits),
                 "at {t}"
             );
+        }
+        // `again` holds a drift of its own by now (its inputs were set again at every
+        // step), which the saved state must carry.
+        if k == 300 {
+            let mut w = Writer::new();
+            again.write_state(&mut w);
+            saved = Some(Simulation::read_state(&mut Reader::new(&w.bytes)).unwrap());
         }
     }
     let (a, b) = (once.outputs(), again.outputs());

@@ -882,6 +882,8 @@ impl<M: FmuModel> Instance<M> {
     #[inline]
     pub fn do_step(&mut self, current: f64, step: f64) -> fmi2Status {
         let F = self.names().do_step;
+        // A refused call says nothing of an early return either.
+        self.returned_early = false;
         if let Err(s) = self.check(Call::DoStep, F) {
             return s;
         }
@@ -904,7 +906,6 @@ impl<M: FmuModel> Instance<M> {
         if !acceptable {
             return self.refuse_step(current, step);
         }
-        self.returned_early = false;
         match self.core.model.do_step(current, step) {
             Ok(()) => {
                 self.core.time = end;

@@ -37,11 +37,11 @@ pub struct ContactState {
     /// Travelled distance s = ∫V dt.
     pub s: f64,
     pub fz: f64,
-    /// How far the ground under the front contact point has moved across the airframe
-    /// since the start, ∫ (v_P − (e − a) r) dt (0 on fixed ground): a tyre with a memory
-    /// of its trace keeps the trace on the ground, so what it laid drifts by this much
-    /// in the gear frame. Read by a memory's loads and records only (the switching
-    /// functions see 0).
+    /// How far the airframe point at the front contact has moved sideways over the
+    /// ground since the start, D = ∫ (v_P − (e − a) r) dt (0 on fixed ground): a tyre
+    /// with a memory of its trace keeps the trace on the ground, so what it laid has
+    /// moved by −D (since it was laid) in the gear frame. Read by a memory's loads and
+    /// records only (the switching functions see 0).
     pub ground_drift: f64,
 }
 
