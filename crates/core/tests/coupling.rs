@@ -532,3 +532,45 @@ fn von_schlippe_keeps_the_drift_across_input_changes_and_saved_states() {
         );
     }
 }
+
+/// The drift is made with the caster of the moment: a steady turn rolled without slip,
+/// then the caster changed (and the gear steered to the new kinematic-turn yaw) goes on
+/// rolling without slip once the rear point meets the trace laid after the change. A
+/// drift kept at the old lever would leave y₂ = 2a Δe r/V (0.13 mm here, F_y ≈ 66 N).
+#[test]
+fn von_schlippe_takes_a_changed_caster_into_the_drift() {
+    let (side_slip, yaw_rate) = (0.4, 0.2);
+    let base = Parameters {
+        e: 0.3,
+        ..held(TyreKind::VON_SCHLIPPE, 0.0)
+    };
+    let kinematic_yaw = |e: f64| (side_slip - (e - base.a) * yaw_rate) / V;
+    let p = von_schlippe(
+        Kinematics::Consistent,
+        Parameters {
+            psi0: kinematic_yaw(0.3),
+            ..base
+        },
+    );
+    let torque = p.kappa / V * p.a * p.a * p.c_f_alpha * FZ * yaw_rate;
+    let turn = |e: f64| Coupling {
+        lateral_velocity: Ramp::held(side_slip),
+        yaw_rate: Ramp::held(yaw_rate),
+        steering_angle: Ramp::held(kinematic_yaw(e)),
+        steering_torque: Ramp::held(torque),
+    };
+    let mut sim = coupled(p.clone(), FZ, turn(0.3));
+    sim.advance_to(0.05).unwrap();
+    assert!(sim.outputs().fy.abs() < 1e-3, "{}", sim.outputs().fy);
+    sim.set_params(Parameters { e: 0.2, ..p }).unwrap();
+    sim.set_coupling(turn(0.2));
+    sim.advance_to(0.3).unwrap();
+    let (gain_f, _) = string_gains(&p);
+    let old_lever_error = gain_f * 2.0 * p.a * 0.1 * yaw_rate / V;
+    assert!(old_lever_error > 60.0);
+    let fy = sim.outputs().fy;
+    assert!(
+        fy.abs() < 1e-6 * old_lever_error,
+        "Fy {fy} (old lever: {old_lever_error})"
+    );
+}
