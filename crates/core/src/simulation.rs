@@ -946,11 +946,12 @@ impl Simulation {
     /// The ground's drift over the step [t0, t0 + h] in the dense-output form
     /// p(θ) = r₀ + θ(r₁ + (1−θ) r₂): exact, as the drift is quadratic in time. None when
     /// it is 0 throughout (the gear on fixed ground).
+    #[inline(always)]
     fn ground_drift_over(&self, t0: f64, h: f64) -> Option<DenseCoefficients> {
-        let start = self.ground_drift_at(t0);
-        if !self.coupled && start == 0.0 {
+        if !self.coupled && self.ground_drift_ref == 0.0 {
             return None;
         }
+        let start = self.ground_drift_at(t0);
         let end = self.ground_drift_at(t0 + h);
         let c = &self.inputs.coupling;
         let lever = self.params.e - self.params.a;

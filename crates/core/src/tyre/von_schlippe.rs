@@ -413,10 +413,12 @@ impl VonSchlippe {
     }
 
     /// Where the trace laid 2a of travel ago lies in the gear frame now: its ground
-    /// position less the drift since ([`ContactState::ground_drift`]).
+    /// position less the drift since ([`ContactState::ground_drift`]). A subtraction of
+    /// +0 (the gear on fixed ground) keeps every bit, a −0 included, so no test for it
+    /// sits in every evaluation.
     #[inline]
     fn delayed_front(&self, x: &ContactState) -> f64 {
-        plus(self.history.value_at(x.s - self.delay), -x.ground_drift)
+        self.history.value_at(x.s - self.delay) - x.ground_drift
     }
 
     /// The rear contact deflection y₂ at the given state.
