@@ -95,8 +95,7 @@ pub trait System {
     where
         Self: Sized,
     {
-        let lin = linearise(self, speed)?;
-        Ok(count_by_switches(&lin).unwrap_or_else(|| count_unstable(&lin)))
+        Ok(stability(&linearise(self, speed)?))
     }
 }
 
@@ -447,6 +446,12 @@ pub fn unstable_count(lin: &Linear) -> usize {
     count_unstable(lin).unstable
 }
 
+/// The count with its critical frequency: [`count_by_switches`] where it decides, else
+/// [`count_unstable`].
+pub fn stability(lin: &Linear) -> StabilityCount {
+    count_by_switches(lin).unwrap_or_else(|| count_unstable(lin))
+}
+
 /// Right-half-plane roots of `m` (its eigenvalues; Routh–Hurwitz first for three states).
 fn unstable_eigenvalues(m: &DMatrix<f64>) -> usize {
     if m.nrows() == 3 {
@@ -470,15 +475,13 @@ pub fn count_by_switches(lin: &Linear) -> Option<StabilityCount> {
     if !lin.has_delay() || !switches::has_rank_at_most_one(&lin.a1) {
         return None;
     }
-    let p = switches::characteristic_polynomial(&lin.a0);
     let sum = &lin.a0 + &lin.a1;
-    let mut q = switches::characteristic_polynomial(&sum);
-    for (qk, pk) in q.iter_mut().zip(&p) {
-        *qk -= pk;
-    }
-    let (p, q) = (switches::Poly::new(&p)?, switches::Poly::new(&q)?);
-    let (unstable, critical_omega) =
-        switches::count(&p, &q, unstable_eigenvalues(&sum), lin.delay)?;
+    let (unstable, critical_omega) = switches::count_from_characteristic_polynomials(
+        &switches::characteristic_polynomial(&lin.a0),
+        &switches::characteristic_polynomial(&sum),
+        unstable_eigenvalues(&sum),
+        lin.delay,
+    )?;
     Some(StabilityCount {
         unstable,
         critical_omega,

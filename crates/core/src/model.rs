@@ -160,10 +160,15 @@ impl Coupling {
     /// moves sideways over the ground in `dt` after the reference time (the ground under
     /// it moves across the airframe by minus that; exact: the inputs are linear in time).
     pub fn ground_drift_after(&self, lever: f64, dt: f64) -> f64 {
-        let (v, r) = (self.lateral_velocity, self.yaw_rate);
-        let velocity = v.value - lever * r.value;
-        let acceleration = v.rate - lever * r.rate;
+        let (velocity, acceleration) = self.ground_drift_rates(lever);
         (velocity + 0.5 * acceleration * dt) * dt
+    }
+
+    /// The rate of [`Coupling::ground_drift_after`] at the reference time and its
+    /// (constant) rate of change: v_P − lever·r and v̇_P − lever·ṙ.
+    pub fn ground_drift_rates(&self, lever: f64) -> (f64, f64) {
+        let (v, r) = (self.lateral_velocity, self.yaw_rate);
+        (v.value - lever * r.value, v.rate - lever * r.rate)
     }
 
     /// The same functions of time about a reference `dt` later.

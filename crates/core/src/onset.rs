@@ -188,8 +188,7 @@ impl System for Gear<'_> {
                 });
             }
         }
-        let lin = hopf::linearise(self, speed)?;
-        Ok(hopf::count_by_switches(&lin).unwrap_or_else(|| hopf::count_unstable(&lin)))
+        Ok(hopf::stability(&hopf::linearise(self, speed)?))
     }
 }
 
@@ -200,14 +199,12 @@ impl System for Gear<'_> {
 /// None where one of them does not decide (the caller counts another way).
 fn switches_count(a0: &[[f64; 3]; 3], a1: &[[f64; 3]; 3], delay: f64) -> Option<(usize, f64)> {
     let sum: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| a0[i][j] + a1[i][j]));
-    let p = switches::characteristic_polynomial3(a0);
-    let mut q = switches::characteristic_polynomial3(&sum);
-    for (qk, pk) in q.iter_mut().zip(&p) {
-        *qk -= pk;
-    }
-    let at_zero_delay = routh_hurwitz_unstable(&sum)?;
-    let (p, q) = (switches::Poly::new(&p)?, switches::Poly::new(&q)?);
-    switches::count(&p, &q, at_zero_delay, delay)
+    switches::count_from_characteristic_polynomials(
+        &switches::characteristic_polynomial3(a0),
+        &switches::characteristic_polynomial3(&sum),
+        routh_hurwitz_unstable(&sum)?,
+        delay,
+    )
 }
 
 /// Yaw angle of the straight-running equilibrium.

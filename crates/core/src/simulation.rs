@@ -953,10 +953,9 @@ impl Simulation {
         }
         let start = self.ground_drift_at(t0);
         let end = self.ground_drift_at(t0 + h);
-        let c = &self.inputs.coupling;
-        let lever = self.params.e - self.params.a;
         let acceleration = if self.coupled {
-            c.lateral_velocity.rate - lever * c.yaw_rate.rate
+            let lever = self.params.e - self.params.a;
+            self.inputs.coupling.ground_drift_rates(lever).1
         } else {
             0.0
         };

@@ -423,6 +423,23 @@ pub fn count(p: &Poly, q: &Poly, at_zero_delay: usize, tau: f64) -> Option<(usiz
     ))
 }
 
+/// [`count`] from the characteristic polynomials of A₀ (`of_a0`) and of A₀ + A₁
+/// (`of_sum`), coefficients lowest first: P is the first, Q their difference (its top
+/// coefficient 1 − 1 = 0). `at_zero_delay` is the count of A₀ + A₁.
+pub fn count_from_characteristic_polynomials(
+    of_a0: &[f64],
+    of_sum: &[f64],
+    at_zero_delay: usize,
+    tau: f64,
+) -> Option<(usize, f64)> {
+    let p = Poly::new(of_a0)?;
+    let mut q = Poly::new(of_sum)?;
+    for (qk, pk) in q.c.iter_mut().zip(of_a0) {
+        *qk -= pk;
+    }
+    count(&p, &q, at_zero_delay, tau)
+}
+
 /// Roots of P + Q e^{−λτ} in the open right half-plane, given how many there are at
 /// τ → 0⁺ (`at_zero_delay`, the roots of P + Q) and the crossing frequencies. None where
 /// a root lies (within rounding) on the imaginary axis at this τ, or the count would go
